@@ -5,7 +5,7 @@
 #   build/bin/topspin run graphs/drill_x_play.yaml --summary /tmp/drill_x_play.json
 # The per-stroke outcomes (error to the goal, landing point, reward) are the learning curve:
 # docs/results/drill_x_play_outcomes.csv (running averages over 30 and 50 strokes: docs/rally.md).
-extends: sim_rally.yaml
+extends: sim_rally_heuristic.yaml
 settings:
   duration: ~
 nodes:
@@ -13,7 +13,7 @@ nodes:
     params: {strokes: 200, goals: [2.2, -0.3, 2.2, 0.3], drill: x_play}
   stroke:
     type: policy/LearnedStroke
-    # Starts from the heuristic stroke of graphs/sim_rally.yaml (its parameters are inherited:
+    # Starts from the heuristic stroke of graphs/sim_rally_heuristic.yaml (its parameters are inherited:
     # spin -160 rad/s -> 8 deg, 0 -> -30 deg, 1.2 m/s; yaw aimed at the mean goal) and learns a
     # residual on it; the action is held from 0.25 s before the hit (what the robot executes is
     # what is learned), goals follow the referee's; docs/learning.md, "Drills".

@@ -1,12 +1,13 @@
 # The main job (issue 6 item 6): the simulated rally, the whole chain in a closed loop. A human
 # opponent plays I-play with topspin and backspin mixed; the robot sees the ball only through the
 # observation model (150 Hz, 2.5 mm noise, dropouts, outliers, 12 ms latency), estimates and
-# predicts it, chooses the heuristic stroke, plans it, sends it over RSI (real UDP on loopback)
+# predicts it, chooses the stroke (the face angle that lands the return on the target by the
+# racket rebound + flight model), plans it, sends it over RSI (real UDP on loopback)
 # to the simulated KR C4, whose racket hits the ball in the world; the referee scores.
 #
 #   world (sim/BallWorld) --truth--> observe (sim/ObservationModel) --> filter (OutlierFilter)
 #   filter --> spin (MagnusSpin) and estimator (Ekf, with the fitted spin) --> predictor
-#   predictor (plane x = 0.3 m) --trajectory--> stroke (policy/HeuristicStroke) --target-->
+#   predictor (plane x = 0.3 m) --trajectory--> stroke (policy/ModelStroke) --target-->
 #   planner (robot/MotionPlanner) --setpoints--> robot (robot/KukaRsi) <--UDP 4 ms--> controller
 #   (robot/KukaSimulator); robot.state --(0.1 ms)--> planner.robot_state
 #   controller.state (actual joints, racket pose) --(0.1 ms: closes the loop)--> world.robot_state
@@ -18,6 +19,7 @@
 #   EKI instead of RSI:        --set nodes.robot.type=robot/KukaEki
 #   Cartesian generation:      --set nodes.planner.params.space=cartesian
 #   learned stroke (APRG):     --set 'nodes.stroke={type: policy/LearnedStroke, params: ~}'
+#   heuristic of App. B VI:    graphs/sim_rally_heuristic.yaml (extends this one; its re-fitted angles)
 #     (params: ~ drops the heuristic's parameters; the drills graphs/drill_*.yaml set its goals)
 #   rendered cameras:          graphs/sim_rally_cameras.yaml (a second file that extends this one)
 #
@@ -31,9 +33,14 @@
 #     unreachable, axis 3 limit); at 0.3 m the robot reaches every hitting height above 0.1 m.
 #   predictor.bounce_model = friction: the world's table contact slides and rolls; the linear
 #     bounce matrix mispredicts the spin after the bounce, which the stroke's pitch depends on.
-#   stroke: the spin end points and angles of Appendix B VI re-fitted to this world (the spin at
-#     the hitting plane after the bounce lies in [-200, +30] rad/s: topspin ~ -160, backspin ~ 0)
-#     and the racket speed 1.2 m/s; grid search on seed 1 (docs/rally.md).
+#   stroke = policy/ModelStroke (Appendix B VI's heuristic: graphs/sim_rally_heuristic.yaml): the
+#     heuristic sets the face angle from the ball's y spin alone; a backspin ball that rises fast
+#     off the table needs another angle than one that falls on the racket. The model's rubber is
+#     the simulated rubber's (a calibrated racket), its flight constants the estimator's.
+#   tool_offset (&adapter) = (0.15, 0, -0.10) m on planner, RSI client and controller (default
+#     (0.15, 0, 0)): an adapter that holds the blade centre 0.10 m below the flange axis, so the
+#     forearm stays above low balls (with the default the forearm or the racket rim meets the
+#     table for balls 10-15 cm above it and the planner refuses those strokes).
 #   estimator and spin: the model calibrated to the world (graphs/estimation_calibrate_sim.yaml,
 #     the same values as graphs/estimators_ab.yaml).
 # The summary: "world" (strokes, hits, returns, hit_rate, return_rate, error_to_target_mean_mm,
@@ -68,21 +75,16 @@ nodes:
              bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v,
              bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}
   stroke:
-    type: policy/HeuristicStroke
-    params:
-      target: [2.4, 0.0]
-      topspin_spin_y: -160.0
-      topspin_pitch_deg: 8.0
-      backspin_spin_y: 0.0
-      backspin_pitch_deg: -30.0
-      speed: 1.2
+    type: policy/ModelStroke
+    params: {target: [2.4, 0.0], k_d: *k_d, k_m: *k_m, gravity: *gravity}
   planner:
     type: robot/MotionPlanner
     params:
       space: joint
       latency_compensation: 0.012
-  robot: {type: robot/KukaRsi}
-  controller: {type: robot/KukaSimulator}
+      tool_offset: &adapter [0.15, 0.0, -0.1]
+  robot: {type: robot/KukaRsi, params: {tool_offset: *adapter}}
+  controller: {type: robot/KukaSimulator, params: {tool_offset: *adapter}}
   outcomes:
     type: core/CsvSink
     params:

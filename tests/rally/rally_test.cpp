@@ -33,6 +33,7 @@ using Json = nlohmann::json;
 namespace fs = std::filesystem;
 
 const std::string kGraph = std::string(TOPSPIN_SOURCE_DIR) + "/graphs/sim_rally.yaml";
+const std::string kHeuristicGraph = std::string(TOPSPIN_SOURCE_DIR) + "/graphs/sim_rally_heuristic.yaml";
 
 struct RallyRun {
   int status = -1;
@@ -56,11 +57,12 @@ const fs::path& private_dir() {
 }
 
 // `topspin run graphs/sim_rally.yaml` for `duration` s with the overrides; the summary parsed.
-RallyRun run_rally(double duration, const std::vector<std::string>& overrides, const std::string& tag) {
+RallyRun run_rally(double duration, const std::vector<std::string>& overrides, const std::string& tag,
+                   const std::string& graph = kGraph) {
   const fs::path dir = private_dir();
   const std::string summary = (dir / (tag + "_summary.json")).string();
   const std::string err = (dir / (tag + "_stderr.txt")).string();
-  std::string cmd = std::string(TOPSPIN_BINARY_DIR) + "/bin/topspin run '" + kGraph + "' --duration " + std::to_string(duration) +
+  std::string cmd = std::string(TOPSPIN_BINARY_DIR) + "/bin/topspin run '" + graph + "' --duration " + std::to_string(duration) +
                     " --summary '" + summary + "' --set nodes.outcomes.params.file='" + (dir / (tag + "_outcomes.csv")).string() + "'";
   for (const std::string& o : overrides) cmd += " --set '" + o + "'";
   cmd += " > /dev/null 2> '" + err + "'";
@@ -103,13 +105,13 @@ TEST(SimRally, ReturnsTopspinAndBackspinSafely) {
     ASSERT_TRUE(w.contains(key)) << key;
   for (const char* key : {"cycles", "missed_cycles", "reply_time_p99_us", "refused_setpoints"})
     ASSERT_TRUE(s["robot"].contains(key)) << key;
-  // One robot stroke every ~1.8 s; most are returns (measured on this seed: 0.77 over 40 s, 0.74 over 300 s,
+  // One robot stroke every ~1.7 s; most are returns (measured on this seed: 0.92 over 40 s, 0.79 over 600 s,
   // docs/rally.md). A broken link anywhere in the chain (no targets, a wrong frame, a racket
   // that never reaches the ball) gives 0.
   EXPECT_GE(w["strokes"].get<int>(), 18);
-  EXPECT_GE(w["hit_rate"].get<double>(), 0.7);
-  EXPECT_GE(w["return_rate"].get<double>(), 0.65);
-  EXPECT_GE(w["longest_rally"].get<int>(), 3);
+  EXPECT_GE(w["hit_rate"].get<double>(), 0.75);
+  EXPECT_GE(w["return_rate"].get<double>(), 0.75);
+  EXPECT_GE(w["longest_rally"].get<int>(), 5);
   EXPECT_LT(w["error_to_target_median_mm"].get<double>(), 600.0);
   // Both spins were played and returned.
   std::ifstream csv(private_dir() / "main_outcomes.csv");
@@ -142,18 +144,35 @@ TEST(SimRally, SameSeedSameRally) {
 }
 
 TEST(SimRally, TheSpinRuleMatters) {
-  // The heuristic with the pitch angles of topspin and backspin swapped (open racket for
-  // topspin, closed for backspin) returns clearly fewer balls than the graph's rule on the same
-  // seed (measured: 0.77 against 0.45 over 40 s).
-  const RallyRun good = run_rally(40.0, kRsiFreePort, "rule");
+  // The heuristic (graphs/sim_rally_heuristic.yaml) with the pitch angles of topspin and backspin
+  // swapped (open racket for topspin, closed for backspin) returns clearly fewer balls than its
+  // rule on the same seed (measured: 0.90 against 0.50 over 40 s).
+  const RallyRun good = run_rally(40.0, kRsiFreePort, "rule", kHeuristicGraph);
   const RallyRun bad = run_rally(40.0,
                             {"nodes.robot.params.listen_port=0", "nodes.stroke.params.topspin_pitch_deg=-30",
                              "nodes.stroke.params.backspin_pitch_deg=8"},
-                            "mirrored");
+                            "mirrored", kHeuristicGraph);
   ASSERT_EQ(good.status, 0) << good.err;
   ASSERT_EQ(bad.status, 0) << bad.err;
   print("mirrored pitch", bad.summary);
   EXPECT_GE(good.summary["world"]["return_rate"].get<double>() - bad.summary["world"]["return_rate"].get<double>(), 0.15);
+  expect_safe(good.summary);
+  expect_safe(bad.summary);
+}
+
+TEST(SimRally, TheRubberModelMatters) {
+  // policy/ModelStroke with a frictionless rubber (the spin no longer changes the outgoing
+  // angle in its model) returns clearly fewer balls than with the calibrated rubber (measured:
+  // 0.92 against 0.74 over 40 s; 0.83 against 0.69 over 120 s on seeds 1-2).
+  const RallyRun good = run_rally(40.0, kRsiFreePort, "rubber");
+  const RallyRun bad =
+      run_rally(40.0, {"nodes.robot.params.listen_port=0", "nodes.stroke.params.rubber_friction=0"}, "frictionless");
+  ASSERT_EQ(good.status, 0) << good.err;
+  ASSERT_EQ(bad.status, 0) << bad.err;
+  print("frictionless model", bad.summary);
+  EXPECT_GE(good.summary["world"]["return_rate"].get<double>() - bad.summary["world"]["return_rate"].get<double>(), 0.1);
+  EXPECT_GT(good.summary["stroke"]["solved"].get<int>(), 0);
+  EXPECT_EQ(good.summary["stroke"]["unsolved"].get<int>(), 0) << good.summary["stroke"].dump();
   expect_safe(bad.summary);
 }
 

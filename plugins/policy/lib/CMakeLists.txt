@@ -7,6 +7,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(topspin_policy_lib STATIC
   src/stroke_action.cpp
   src/heuristic_stroke.cpp
+  src/model_stroke.cpp
   src/paper_simulation.cpp
   src/policy_file.cpp
   src/policy_snapshot.cpp

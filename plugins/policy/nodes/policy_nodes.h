@@ -6,6 +6,7 @@
 namespace topspin::policy {
 
 void register_heuristic_stroke(PluginRegistry& registry);
+void register_model_stroke(PluginRegistry& registry);
 void register_learned_stroke(PluginRegistry& registry);
 void register_one_step_world(PluginRegistry& registry);
 

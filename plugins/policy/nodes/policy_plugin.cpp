@@ -8,6 +8,7 @@
 
 TOPSPIN_PLUGIN("policy", "0.1.0") {
   topspin::policy::register_heuristic_stroke(registry);
+  topspin::policy::register_model_stroke(registry);
   topspin::policy::register_learned_stroke(registry);
   topspin::policy::register_one_step_world(registry);
   registry.add_command("learn-compare",

@@ -1,0 +1,139 @@
+// policy/ModelStroke — the face angle that lands the return on the target, by inverting the
+//   racket rebound and flight model (plugins/policy/lib/include/topspin/policy/model_stroke.h).
+//   consumes  trajectory : topspin.PredictedTrajectory
+//             outcome    : topspin.StrokeOutcome (optional, ignored: interchangeable with
+//                          policy/HeuristicStroke and policy/LearnedStroke by one YAML line)
+//   produces  target     : topspin.StrokeTarget (one per prediction, same stamp; its note holds the
+//                          model's predicted landing point)
+//   params    target, speeds; the rubber (rubber_restitution, rubber_restitution_slope,
+//             rubber_min_restitution, rubber_friction, rubber_tangential_restitution); the flight
+//             constants k_d, k_m, gravity (the estimator's calibrated values); net_clearance;
+//             yaw/pitch ranges; roll.
+// The model is as good as its calibration: docs/rally.md measures it with the simulated rubber's
+// values and with deliberately wrong ones.
+#include <topspin/plugin.h>
+
+#include "policy_nodes.h"
+#include "stroke_messages.h"
+#include "topspin/policy/model_stroke.h"
+
+namespace topspin::policy {
+namespace {
+
+class ModelStrokeNode final : public Node {
+ public:
+  static constexpr Input<msg::PredictedTrajectory> kTrajectory{"trajectory", "Predicted flight to the hitting plane."};
+  static constexpr Input<msg::StrokeOutcome> kOutcome{
+      "outcome", "Ignored (for interchangeability with policy/LearnedStroke): the referee's verdicts.", true};
+  static constexpr Output<msg::StrokeTarget> kTarget{"target", "Racket pose and velocity at hitting time."};
+
+  static NodeSpec spec() {
+    const ModelStrokeOptions d;
+    const domain::BallFlightModel flight(d.flight);
+    return NodeSpec("policy/ModelStroke",
+                    "Face angles that land the return on the target by inverting a racket rebound + flight model; "
+                    "racket velocity toward the opponent as the heuristic's.")
+        .input(kTrajectory)
+        .input(kOutcome)
+        .output(kTarget)
+        .param(ParamSpec::reals("target", {2.4, 0.0}).size(2).unit("m").doc("Target point (x, y) on the opponent's half."))
+        .param(ParamSpec::reals("speeds", d.speeds).unit("m/s").range(0.05, 5.0)
+                   .doc("Racket speeds toward the opponent (+x) to try; the one whose return lands nearest the target wins."))
+        .param(ParamSpec::real("rubber_restitution", d.rubber.restitution).range(0, 1)
+                   .doc("Normal restitution ball-rubber at vanishing impact speed."))
+        .param(ParamSpec::real("rubber_restitution_slope", d.rubber.restitution_slope).unit("s/m").range(0, 1)
+                   .doc("Decrease of the restitution per m/s of normal impact speed."))
+        .param(ParamSpec::real("rubber_min_restitution", d.rubber.min_restitution).range(0, 1)
+                   .doc("Lower bound of the restitution."))
+        .param(ParamSpec::real("rubber_friction", d.rubber.friction).range(0, 10).doc("Coulomb friction ball-rubber."))
+        .param(ParamSpec::real("rubber_tangential_restitution", d.rubber.tangential_restitution).range(0, 1)
+                   .doc("Tangential restitution at grip (elastic rebound of the rubber)."))
+        .param(ParamSpec::real("k_d", flight.k_d()).unit("1/m").range(0, 10).doc("Drag constant of eq. 3.1."))
+        .param(ParamSpec::real("k_m", flight.k_m()).range(0, 1).doc("Magnus constant of eq. 3.1."))
+        .param(ParamSpec::real("gravity", flight.gravity()).unit("m/s^2").range(0, 20).doc("Gravity."))
+        .param(ParamSpec::real("net_clearance", d.net_clearance).unit("m").range(0, 0.5)
+                   .doc("Required height of the ball's bottom above the net's top edge."))
+        .param(ParamSpec::reals("yaw_range_deg", {-40.0, 40.0}).size(2).unit("deg").range(-80, 80).doc("Yaw range."))
+        .param(ParamSpec::reals("pitch_range_deg", {-60.0, 45.0}).size(2).unit("deg").range(-80, 80).doc("Pitch range."))
+        .param(ParamSpec::real("roll_deg", 0.0).unit("deg").range(-180, 180).doc("Roll (x angle) at y = 0."))
+        .param(ParamSpec::real("roll_per_m_deg", 0.0).unit("deg/m").range(-360, 360).doc("Roll change per metre of hitting y."))
+        .param(ParamSpec::real("ball_radius", 0.02).unit("m").range(0.0, 0.05)
+                   .doc("Racket centre = hitting point - radius * face normal."));
+  }
+
+  void configure(NodeContext& ctx) override {
+    const Params& p = ctx.params();
+    o_.target = GoalVector(p.reals("target")[0], p.reals("target")[1]);
+    o_.speeds = p.reals("speeds");
+    o_.rubber.restitution = p.real("rubber_restitution");
+    o_.rubber.restitution_slope = p.real("rubber_restitution_slope");
+    o_.rubber.min_restitution = p.real("rubber_min_restitution");
+    o_.rubber.friction = p.real("rubber_friction");
+    o_.rubber.tangential_restitution = p.real("rubber_tangential_restitution");
+    o_.rubber.radius = p.real("ball_radius");
+    o_.flight.k_d_override = p.real("k_d");
+    o_.flight.k_m_override = p.real("k_m");
+    o_.flight.gravity = p.real("gravity");
+    o_.flight.radius = p.real("ball_radius");
+    o_.net_clearance = p.real("net_clearance");
+    o_.yaw_min = deg_to_rad(p.reals("yaw_range_deg")[0]);
+    o_.yaw_max = deg_to_rad(p.reals("yaw_range_deg")[1]);
+    o_.pitch_min = deg_to_rad(p.reals("pitch_range_deg")[0]);
+    o_.pitch_max = deg_to_rad(p.reals("pitch_range_deg")[1]);
+    o_.roll.offset = deg_to_rad(p.real("roll_deg"));
+    o_.roll.per_metre = deg_to_rad(p.real("roll_per_m_deg"));
+    radius_ = p.real("ball_radius");
+    try {
+      o_.validate();
+    } catch (const std::exception& e) {
+      throw std::invalid_argument(ctx.name() + ": " + e.what());
+    }
+    ctx.on(kOutcome, [this](const msg::StrokeOutcome&, Time) { ++outcomes_; });
+    ctx.on(kTrajectory, [this, &ctx](const msg::PredictedTrajectory& pred, Time stamp) {
+      std::string why;
+      const auto state = state_from_prediction(pred, &why);
+      if (!state) {
+        ++invalid_;
+        ctx.publish(kTarget, stamp, invalid_stroke_target(pred, why));
+        return;
+      }
+      const ModelStrokeResult m = model_stroke(*state, o_);
+      char note[160];
+      if (m.ok) {
+        std::snprintf(note, sizeof(note), "model: pitch %.1f deg, yaw %.1f deg, %.2f m/s -> lands (%.2f, %.2f), %.0f mm off",
+                      rad_to_deg(m.action(kPitch)), rad_to_deg(m.action(kYaw)), m.action(kSpeed), m.predicted.landing.x(),
+                      m.predicted.landing.y(), 1000 * m.error);
+        error_sum_ += m.error;
+        ++solved_;
+      } else {
+        // Still a stroke (the mirror-law yaw, a vertical face): a ball the model cannot return is
+        // better met than let pass; counted.
+        std::snprintf(note, sizeof(note), "model: %s; vertical face", m.reason.c_str());
+        ++unsolved_;
+      }
+      ctx.publish(kTarget, stamp, make_stroke_target(pred, m.action, m.roll, radius_, note));
+      ++targets_;
+    });
+  }
+
+  void stop(NodeContext& ctx) override {
+    ctx.report("targets", targets_);
+    ctx.report("invalid", invalid_);
+    ctx.report("solved", solved_);
+    ctx.report("unsolved", unsolved_);
+    ctx.report("model_landing_error_mean_mm", solved_ ? 1000 * error_sum_ / static_cast<double>(solved_) : 0.0);
+    ctx.report("outcomes_ignored", outcomes_);
+  }
+
+ private:
+  ModelStrokeOptions o_;
+  double radius_ = 0.02;
+  double error_sum_ = 0;
+  std::int64_t targets_ = 0, invalid_ = 0, outcomes_ = 0, solved_ = 0, unsolved_ = 0;
+};
+
+}  // namespace
+
+void register_model_stroke(PluginRegistry& registry) { registry.add_node<ModelStrokeNode>(); }
+
+}  // namespace topspin::policy

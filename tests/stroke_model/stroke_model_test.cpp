@@ -1,0 +1,153 @@
+// Racket rebound physics and the model-based stroke: signs, conservation, bad input, and that the
+// inverse lands the predicted return on the target for balls like the rally's.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "topspin/domain/racket_rebound.h"
+#include "topspin/policy/model_stroke.h"
+
+namespace topspin {
+namespace {
+
+using domain::BallState;
+using domain::racket_rebound;
+
+BallState ball(Eigen::Vector3d v, Eigen::Vector3d w) {
+  BallState b;
+  b.position = Eigen::Vector3d(0.3, 0, 0.2);
+  b.velocity = v;
+  b.spin = w;
+  return b;
+}
+
+TEST(RacketRebound, NormalImpactWithoutSpinKeepsTheDirectionAndLosesTheRestitution) {
+  const domain::RacketReboundOptions o;  // e = 0.88 - 0.012 |u_n|
+  const auto r = racket_rebound(ball({-5, 0, 0}, {0, 0, 0}), Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), o);
+  ASSERT_TRUE(r && r->impact);
+  const double e = 0.88 - 0.012 * 5;
+  EXPECT_NEAR(r->after.velocity.x(), e * 5, 1e-12);
+  EXPECT_NEAR(r->after.velocity.y(), 0, 1e-12);
+  EXPECT_NEAR(r->after.velocity.z(), 0, 1e-12);
+  EXPECT_NEAR(r->after.spin.norm(), 0, 1e-12);
+}
+
+TEST(RacketRebound, MovingRacketAddsItsVelocityAlongTheNormal) {
+  const domain::RacketReboundOptions o;
+  const auto r = racket_rebound(ball({-4, 0, 0}, {0, 0, 0}), Eigen::Vector3d::UnitX(), Eigen::Vector3d(1, 0, 0), o);
+  ASSERT_TRUE(r && r->impact);
+  const double e = 0.88 - 0.012 * 5;  // relative normal speed 5 m/s
+  EXPECT_NEAR(r->after.velocity.x(), 1 + e * 5, 1e-12);
+}
+
+TEST(RacketRebound, TopspinLeavesAVerticalFaceUpwardBackspinDownward) {
+  // Toward -x, topspin is w_y < 0 in the table frame (policy/stroke_action.h).
+  const domain::RacketReboundOptions o;
+  const auto top = racket_rebound(ball({-5, 0, 0}, {0, -150, 0}), Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), o);
+  const auto back = racket_rebound(ball({-5, 0, 0}, {0, 150, 0}), Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), o);
+  ASSERT_TRUE(top && back);
+  EXPECT_GT(top->after.velocity.z(), 0.5);
+  EXPECT_LT(back->after.velocity.z(), -0.5);
+  EXPECT_NEAR(top->after.velocity.z(), -back->after.velocity.z(), 1e-12);  // mirror symmetry
+}
+
+TEST(RacketRebound, GripReversesTheContactSlipByTheTangentialRestitution) {
+  domain::RacketReboundOptions o;
+  o.friction = 100;  // grip for sure
+  const BallState b = ball({-5, 0, 0}, {0, -150, 0});
+  const auto r = racket_rebound(b, Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), o);
+  ASSERT_TRUE(r);
+  EXPECT_FALSE(r->sliding);
+  const Eigen::Vector3d lever(-o.radius, 0, 0);
+  const Eigen::Vector3d slip_in = b.velocity + b.spin.cross(lever);
+  const Eigen::Vector3d slip_out = r->after.velocity + r->after.spin.cross(lever);
+  EXPECT_NEAR(slip_out.z(), -o.tangential_restitution * slip_in.z(), 1e-9);
+}
+
+TEST(RacketRebound, SlidingImpulseIsBoundedByFriction) {
+  domain::RacketReboundOptions o;
+  o.friction = 0.05;
+  const auto r = racket_rebound(ball({-5, 0, 0}, {0, -300, 0}), Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), o);
+  ASSERT_TRUE(r);
+  EXPECT_TRUE(r->sliding);
+  const double e = 0.88 - 0.012 * 5;
+  EXPECT_NEAR(r->after.velocity.z(), o.friction * (1 + e) * 5, 1e-9);
+}
+
+TEST(RacketRebound, BadInputIsRefusedAndSeparatingBallsPass) {
+  const domain::RacketReboundOptions o;
+  BallState nan = ball({-5, 0, 0}, {0, 0, 0});
+  nan.velocity.x() = std::nan("");
+  EXPECT_FALSE(racket_rebound(nan, Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), o));
+  EXPECT_FALSE(racket_rebound(ball({-5, 0, 0}, {0, 0, 0}), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), o));
+  const auto away = racket_rebound(ball({5, 0, 0}, {0, 0, 0}), Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), o);
+  ASSERT_TRUE(away);
+  EXPECT_FALSE(away->impact);
+  EXPECT_EQ(away->after.velocity, Eigen::Vector3d(5, 0, 0));
+  domain::RacketReboundOptions bad;
+  bad.friction = -1;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
+// Balls at the hitting plane as the rally's (docs/rally.md): rising after the bounce, topspin
+// about -160 rad/s, backspin turned toward rolling by the table, about -10 rad/s.
+policy::StateVector rally_ball(double vz, double wy, double y = 0.0) {
+  policy::StateVector s;
+  s << 0.3, y, 0.2, -4.0, 0.1, vz, 0.0, wy, 0.0;
+  return s;
+}
+
+TEST(ModelStroke, LandsThePredictedReturnOnTheTarget) {
+  policy::ModelStrokeOptions o;
+  for (const auto& s : {rally_ball(1.2, -160), rally_ball(0.6, -10), rally_ball(1.0, -20, 0.3), rally_ball(0.8, -100, -0.4)}) {
+    const policy::ModelStrokeResult m = policy::model_stroke(s, o);
+    ASSERT_TRUE(m.ok) << m.reason;
+    EXPECT_LT(m.error, 0.01) << "state " << s.transpose() << " pitch " << m.action(policy::kPitch);
+    EXPECT_TRUE(m.predicted.clears_net);
+    const policy::ReturnPrediction again = policy::predict_return(s, m.action, o);
+    EXPECT_NEAR((again.landing - o.target).norm(), m.error, 1e-12);
+    EXPECT_GT(m.predicted.height_halfway, o.table.net_height);
+    EXPECT_GE(m.action(policy::kPitch), o.pitch_min);
+    EXPECT_LE(m.action(policy::kPitch), o.pitch_max);
+  }
+}
+
+TEST(ModelStroke, ClosesTheFaceForTopspinAndForAFasterRisingBall) {
+  const policy::ModelStrokeOptions o;
+  const auto top = policy::model_stroke(rally_ball(0.8, -160), o);
+  const auto none = policy::model_stroke(rally_ball(0.8, 0), o);
+  ASSERT_TRUE(top.ok && none.ok);
+  EXPECT_GT(top.action(policy::kPitch), none.action(policy::kPitch) + 0.05);  // pitch > 0 closes
+  const auto fast_rise = policy::model_stroke(rally_ball(1.4, -10), o);
+  const auto slow_rise = policy::model_stroke(rally_ball(0.4, -10), o);
+  ASSERT_TRUE(fast_rise.ok && slow_rise.ok);
+  EXPECT_GT(fast_rise.action(policy::kPitch), slow_rise.action(policy::kPitch));
+}
+
+TEST(ModelStroke, AimsAcrossForATargetOffTheCentreLine) {
+  policy::ModelStrokeOptions o;
+  o.target = policy::GoalVector(2.2, 0.3);
+  const auto m = policy::model_stroke(rally_ball(1.0, -100), o);
+  ASSERT_TRUE(m.ok);
+  EXPECT_LT(m.error, 0.01);
+  EXPECT_GT(m.action(policy::kYaw), 0.0);
+}
+
+TEST(ModelStroke, NonFiniteStateIsRefusedWithAReason) {
+  policy::StateVector s = rally_ball(1.0, -100);
+  s(4) = std::nan("");
+  const auto m = policy::model_stroke(s, policy::ModelStrokeOptions{});
+  EXPECT_FALSE(m.ok);
+  EXPECT_FALSE(m.reason.empty());
+  EXPECT_TRUE(m.action.allFinite());
+  policy::ModelStrokeOptions bad;
+  bad.target = policy::GoalVector(1.0, 0.0);  // own half
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad = policy::ModelStrokeOptions{};
+  bad.speeds.clear();
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace topspin
