@@ -37,6 +37,8 @@
 #     heuristic sets the face angle from the ball's y spin alone; a backspin ball that rises fast
 #     off the table needs another angle than one that falls on the racket. The model's rubber is
 #     the simulated rubber's (a calibrated racket), its flight constants the estimator's.
+#     min_hit_height = 0.14 m (default 0: off): a rising ball lower than that at the plane is met
+#     later along its flight, where it is higher (0.12 / 0.13 / 0.14 / 0.15 / 0.16 m measured).
 #   tool_offset (&adapter) = (0.15, 0, -0.10) m on planner, RSI client and controller (default
 #     (0.15, 0, 0)): an adapter that holds the blade centre 0.10 m below the flange axis, so the
 #     forearm stays above low balls (with the default the forearm or the racket rim meets the
@@ -76,7 +78,7 @@ nodes:
              bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}
   stroke:
     type: policy/ModelStroke
-    params: {target: [2.4, 0.0], k_d: *k_d, k_m: *k_m, gravity: *gravity}
+    params: {target: [2.4, 0.0], k_d: *k_d, k_m: *k_m, gravity: *gravity, min_hit_height: 0.14}
   planner:
     type: robot/MotionPlanner
     params:

@@ -15,6 +15,7 @@ nodes:
       k_d: ~        # the model stroke's parameters, not the heuristic's
       k_m: ~
       gravity: ~
+      min_hit_height: ~
       topspin_spin_y: -160.0
       topspin_pitch_deg: 8.0
       backspin_spin_y: 0.0

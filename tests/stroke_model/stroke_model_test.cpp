@@ -134,6 +134,32 @@ TEST(ModelStroke, AimsAcrossForATargetOffTheCentreLine) {
   EXPECT_GT(m.action(policy::kYaw), 0.0);
 }
 
+TEST(ModelStroke, ALowRisingBallIsMetLaterWhereItIsHigher) {
+  policy::ModelStrokeOptions o;
+  policy::StateVector low = rally_ball(1.5, -150);
+  low(2) = 0.10;
+  EXPECT_EQ(policy::later_hit(low, o).delay, 0.0);  // off by default
+  o.min_hit_height = 0.14;
+  const policy::LaterHit l = policy::later_hit(low, o);
+  EXPECT_GT(l.delay, 0.02);
+  EXPECT_LE(l.delay, o.max_hit_delay + 1e-12);
+  EXPECT_GE(l.state(2), 0.14);
+  EXPECT_LT(l.state(2), 0.14 + 1.5 * o.step);    // the first point that high
+  EXPECT_LT(l.state(0), low(0) - 0.05);           // nearer the robot
+  EXPECT_NEAR(l.state(0), low(0) + low(3) * l.delay, 0.01);
+  policy::StateVector falling = low;
+  falling(5) = -0.5;
+  EXPECT_EQ(policy::later_hit(falling, o).delay, 0.0);  // falls lower still: no gain
+  policy::StateVector slow = low;
+  slow(5) = 0.3;  // peaks below 0.14 m: met at its apex, the highest it gets
+  const policy::LaterHit s = policy::later_hit(slow, o);
+  EXPECT_GT(s.delay, 0.0);
+  EXPECT_LT(s.delay, o.max_hit_delay);
+  EXPECT_LT(s.state(2), 0.14);
+  EXPECT_LE(s.state(5), 0.0);
+  EXPECT_GT(s.state(5), -0.1);
+}
+
 TEST(ModelStroke, NonFiniteStateIsRefusedWithAReason) {
   policy::StateVector s = rally_ball(1.0, -100);
   s(4) = std::nan("");

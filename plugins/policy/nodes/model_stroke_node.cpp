@@ -8,7 +8,8 @@
 //   params    target, speeds; the rubber (rubber_restitution, rubber_restitution_slope,
 //             rubber_min_restitution, rubber_friction, rubber_tangential_restitution); the flight
 //             constants k_d, k_m, gravity (the estimator's calibrated values); net_clearance;
-//             yaw/pitch ranges; roll.
+//             yaw/pitch ranges; roll; min_hit_height, max_hit_delay (a low rising ball is met
+//             later along its flight, where it is higher: the target's time and point move).
 // The model is as good as its calibration: docs/rally.md measures it with the simulated rubber's
 // values and with deliberately wrong ones.
 #include <topspin/plugin.h>
@@ -57,6 +58,11 @@ class ModelStrokeNode final : public Node {
         .param(ParamSpec::reals("pitch_range_deg", {-60.0, 45.0}).size(2).unit("deg").range(-80, 80).doc("Pitch range."))
         .param(ParamSpec::real("roll_deg", 0.0).unit("deg").range(-180, 180).doc("Roll (x angle) at y = 0."))
         .param(ParamSpec::real("roll_per_m_deg", 0.0).unit("deg/m").range(-360, 360).doc("Roll change per metre of hitting y."))
+        .param(ParamSpec::real("min_hit_height", d.min_hit_height).unit("m").range(0, 1)
+                   .doc("A rising ball lower than this above the table at the hitting plane is met later along its "
+                        "flight, where it is this high (0: off)."))
+        .param(ParamSpec::real("max_hit_delay", d.max_hit_delay).unit("s").range(0, 0.3)
+                   .doc("At most this long after the plane crossing."))
         .param(ParamSpec::real("ball_radius", 0.02).unit("m").range(0.0, 0.05)
                    .doc("Racket centre = hitting point - radius * face normal."));
   }
@@ -82,6 +88,8 @@ class ModelStrokeNode final : public Node {
     o_.pitch_max = deg_to_rad(p.reals("pitch_range_deg")[1]);
     o_.roll.offset = deg_to_rad(p.real("roll_deg"));
     o_.roll.per_metre = deg_to_rad(p.real("roll_per_m_deg"));
+    o_.min_hit_height = p.real("min_hit_height");
+    o_.max_hit_delay = p.real("max_hit_delay");
     radius_ = p.real("ball_radius");
     try {
       o_.validate();
@@ -97,7 +105,16 @@ class ModelStrokeNode final : public Node {
         ctx.publish(kTarget, stamp, invalid_stroke_target(pred, why));
         return;
       }
-      const ModelStrokeResult m = model_stroke(*state, o_);
+      const LaterHit later = later_hit(*state, o_);
+      msg::PredictedTrajectory at = pred;
+      if (later.delay > 0) {
+        at.hitting_point = later.state.segment<3>(0);
+        at.hitting_velocity = later.state.segment<3>(3);
+        at.hitting_spin = later.state.segment<3>(6);
+        at.hitting_time = pred.hitting_time + Duration::seconds(later.delay);
+        ++later_hits_;
+      }
+      const ModelStrokeResult m = model_stroke(later.state, o_);
       char note[160];
       if (m.ok) {
         std::snprintf(note, sizeof(note), "model: pitch %.1f deg, yaw %.1f deg, %.2f m/s -> lands (%.2f, %.2f), %.0f mm off",
@@ -111,7 +128,7 @@ class ModelStrokeNode final : public Node {
         std::snprintf(note, sizeof(note), "model: %s; vertical face", m.reason.c_str());
         ++unsolved_;
       }
-      ctx.publish(kTarget, stamp, make_stroke_target(pred, m.action, m.roll, radius_, note));
+      ctx.publish(kTarget, stamp, make_stroke_target(at, m.action, m.roll, radius_, note));
       ++targets_;
     });
   }
@@ -122,6 +139,7 @@ class ModelStrokeNode final : public Node {
     ctx.report("solved", solved_);
     ctx.report("unsolved", unsolved_);
     ctx.report("model_landing_error_mean_mm", solved_ ? 1000 * error_sum_ / static_cast<double>(solved_) : 0.0);
+    ctx.report("later_hits", later_hits_);
     ctx.report("outcomes_ignored", outcomes_);
   }
 
@@ -129,7 +147,7 @@ class ModelStrokeNode final : public Node {
   ModelStrokeOptions o_;
   double radius_ = 0.02;
   double error_sum_ = 0;
-  std::int64_t targets_ = 0, invalid_ = 0, outcomes_ = 0, solved_ = 0, unsolved_ = 0;
+  std::int64_t targets_ = 0, invalid_ = 0, outcomes_ = 0, solved_ = 0, unsolved_ = 0, later_hits_ = 0;
 };
 
 }  // namespace

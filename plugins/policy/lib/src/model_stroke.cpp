@@ -52,6 +52,26 @@ void ModelStrokeOptions::validate() const {
   need(std::isfinite(tolerance) && tolerance > 0, "tolerance must be > 0");
   need(std::isfinite(step) && step >= 1e-4 && step <= 0.02, "step must be in [1e-4, 0.02] s");
   need(std::isfinite(roll.offset) && std::isfinite(roll.per_metre), "roll must be finite");
+  need(std::isfinite(min_hit_height) && min_hit_height >= 0 && min_hit_height < 1, "min_hit_height must be in [0, 1) m");
+  need(std::isfinite(max_hit_delay) && max_hit_delay >= 0 && max_hit_delay <= 0.3, "max_hit_delay must be in [0, 0.3] s");
+}
+
+LaterHit later_hit(const StateVector& state, const ModelStrokeOptions& o) {
+  LaterHit out;
+  out.state = state;
+  if (!state.allFinite() || o.min_hit_height <= 0 || state(2) >= o.min_hit_height || state(5) <= 0) return out;
+  const domain::BallFlightModel model(o.flight);
+  domain::BallState b = ball_from(state);
+  const int steps = static_cast<int>(std::ceil(o.max_hit_delay / o.step - 1e-9));
+  for (int i = 1; i <= steps; ++i) {
+    const double dt = std::min(o.step, o.max_hit_delay - (i - 1) * o.step);
+    b = model.step(b, dt);
+    if (!b.is_finite()) return out;
+    out.delay += dt;
+    if (b.position.z() >= o.min_hit_height || b.velocity.z() <= 0) break;
+  }
+  out.state << b.position, b.velocity, b.spin;
+  return out;
 }
 
 ReturnPrediction predict_return(const StateVector& state, const ActionVector& action, const ModelStrokeOptions& o) {

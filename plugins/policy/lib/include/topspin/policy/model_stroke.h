@@ -69,6 +69,13 @@ struct ModelStrokeOptions {
   double step = 0.004;
   // Roll (x angle) as a linear function of the hitting point's y. Default 0.
   RollFromY roll;
+  // A ball that crosses the hitting plane lower than min_hit_height [m] above the table while
+  // still rising is met later along its flight (nearer the robot), at the first point where it
+  // is that high, at most max_hit_delay [s] after the plane (then the latest point): the racket
+  // and forearm would meet the table for a ball that low (docs/rally.md). Defaults 0 (off) and
+  // 0.06 s.
+  double min_hit_height = 0.0;
+  double max_hit_delay = 0.06;
   // Throws std::invalid_argument naming the field.
   void validate() const;
 };
@@ -95,5 +102,13 @@ struct ModelStrokeResult {
 };
 
 ModelStrokeResult model_stroke(const StateVector& state, const ModelStrokeOptions& options);
+
+// The hitting state by the min_hit_height rule: `state` itself (delay 0) if the ball is high
+// enough, falling, or the rule is off; else the ball `delay` seconds later by the flight model.
+struct LaterHit {
+  StateVector state = StateVector::Zero();
+  double delay = 0;  // s after the plane crossing
+};
+LaterHit later_hit(const StateVector& state, const ModelStrokeOptions& options);
 
 }  // namespace topspin::policy
