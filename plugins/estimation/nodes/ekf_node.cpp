@@ -3,7 +3,7 @@
 //   consumes  observations : topspin.BallObservation, spin : topspin.SpinEstimate (optional)
 //   produces  state : topspin.BallState (with the filter's 6x6 covariance), timing : topspin.Scalar
 //   params    measurement_stddev (R), process_noise (Q), initial_position_stddev,
-//             initial_velocity_stddev (P0), init_observations, min_observations, max_step,
+//             initial_velocity_stddev (P0), init_observations, init_outlier_threshold, min_observations, max_step,
 //             integrator; the physics group (k_D, k_M, ...) and the segmentation group.
 // Algorithm and option meanings: plugins/estimation/lib/include/topspin/estimation/ekf_estimator.h.
 #include "estimator_node.h"
@@ -25,8 +25,11 @@ class EkfNode final : public EstimatorNode {
                    .doc("Initial position standard deviation (P0)."))
         .param(ParamSpec::real("initial_velocity_stddev", d.initial_velocity_stddev).unit("m/s").range(1e-4, 100)
                    .doc("Initial velocity standard deviation (P0)."))
-        .param(ParamSpec::integer("init_observations", d.init_observations).range(2, 100)
+        .param(ParamSpec::integer("init_observations", d.init_observations).range(2, 16)
                    .doc("Observations of the least-squares line that initialises p and v."))
+        .param(ParamSpec::real("init_outlier_threshold", d.init_outlier_threshold).unit("m").range(0, 10)
+                   .doc("Leave-one-out distance an initial observation must meet (else one more is awaited and the odd "
+                        "one dropped); 0 disables."))
         .param(ParamSpec::integer("min_observations", d.min_observations).range(2, 1000)
                    .doc("No estimate until this many observations (>= init_observations)."))
         .param(ParamSpec::real("max_step", d.max_step).unit("s").range(1e-5, 0.1).doc("Longest propagation sub-step."))
@@ -46,6 +49,7 @@ class EkfNode final : public EstimatorNode {
     o.initial_velocity_stddev = p.real("initial_velocity_stddev");
     o.init_observations = static_cast<int>(p.integer("init_observations"));
     o.min_observations = static_cast<int>(p.integer("min_observations"));
+    o.init_outlier_threshold = p.real("init_outlier_threshold");
     o.max_step = p.real("max_step");
     o.integrator = integrator_from_text(p.text("integrator"));
     try {

@@ -3,11 +3,14 @@
 //   consumes  observations : topspin.BallObservation (raw, any number of flights)
 //   produces  filtered : topspin.BallObservation (the accepted ones, unchanged, with their
 //             own stamps, in time order), timing : topspin.Scalar (compute time per input)
-//   params    startup_count, queue_size, degree, threshold, confirm_count, max_gap, ball_radius,
+//   params    startup_count, queue_size, degree, threshold, confirm_count, confirm_threshold,
+//             confirm_window, old_confirm_count, max_speed, gravity, startup_bounce_consensus, max_gap, ball_radius,
 //             normal_restitution (OutlierFilterOptions), flush_after
 // Latency: the first `startup_count` observations of a flight are checked backwards together and
 // then released at once (so estimators start that many frames late); afterwards each accepted
-// observation is released as it comes. A flight's held-back start-up buffer is also released
+// observation is released as it comes, except after a rejected one: then the next observations
+// are held back until the old trajectory is confirmed (old_confirm_count of them fit it: one
+// frame of delay) or a new piece is (confirm_count mutually consistent ones, RANSAC). A flight's held-back start-up buffer is also released
 // `flush_after` seconds after the last input (the end of a short flight), by a one-shot call.
 // Non-finite positions and repeated stamps are rejected (counted, warned, never released).
 // Library: plugins/estimation/lib/include/topspin/estimation/outlier_filter.h.
@@ -41,7 +44,21 @@ class OutlierFilterNode final : public Node {
         .param(ParamSpec::real("threshold", d.threshold).unit("m").range(1e-4, 10)
                    .doc("Largest distance between prediction and observation for an inlier."))
         .param(ParamSpec::integer("confirm_count", d.confirm_count).range(2, 1000)
-                   .doc("Consecutive mutually consistent rejected observations that start a new trajectory piece."))
+                   .doc("Smallest consensus of held-back observations (ballistic line) that starts a new trajectory piece."))
+        .param(ParamSpec::real("confirm_threshold", d.confirm_threshold).unit("m").range(1e-4, 10)
+                   .doc("Largest distance of a new-piece consensus member from the consensus' ballistic line fit."))
+        .param(ParamSpec::integer("confirm_window", d.confirm_window).range(2, 1000)
+                   .doc("Held-back observations searched for a new piece (>= confirm_count); older ones are rejected."))
+        .param(ParamSpec::integer("old_confirm_count", d.old_confirm_count).range(1, 1000)
+                   .doc("Consecutive observations fitting the old trajectory, after a rejected one, before it is trusted "
+                        "again (1: at once, the behaviour before the hand-outlier fix)."))
+        .param(ParamSpec::real("max_speed", d.max_speed).unit("m/s").range(0.1, 1000)
+                   .doc("Largest speed of a new-piece hypothesis."))
+        .param(ParamSpec::boolean("startup_bounce_consensus", d.startup_bounce_consensus)
+                   .doc("Start-up: decide the observations before a bounce by the consensus search (false: by the "
+                        "mirrored prediction, the paper's walk)."))
+        .param(ParamSpec::real("gravity", d.gravity).unit("m/s^2").range(0, 100)
+                   .doc("Gravity subtracted along -z before every fit (ballistic prior); 0: plain polynomials."))
         .param(ParamSpec::real("max_gap", d.max_gap).unit("s").range(1e-3, 100).doc("A time gap longer than this starts a new flight."))
         .param(ParamSpec::real("ball_radius", d.ball_radius).unit("m").range(0, 0.1)
                    .doc("Ball radius of the bounce-aware prediction."))
@@ -60,6 +77,12 @@ class OutlierFilterNode final : public Node {
     o.degree = static_cast<int>(p.integer("degree"));
     o.threshold = p.real("threshold");
     o.confirm_count = static_cast<int>(p.integer("confirm_count"));
+    o.confirm_threshold = p.real("confirm_threshold");
+    o.confirm_window = static_cast<int>(p.integer("confirm_window"));
+    o.old_confirm_count = static_cast<int>(p.integer("old_confirm_count"));
+    o.max_speed = p.real("max_speed");
+    o.gravity = p.real("gravity");
+    o.startup_bounce_consensus = p.boolean("startup_bounce_consensus");
     o.max_gap = p.real("max_gap");
     o.ball_radius = p.real("ball_radius");
     o.normal_restitution = p.real("normal_restitution");

@@ -1,6 +1,7 @@
 #include "topspin/estimation/ekf_estimator.h"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
@@ -29,6 +30,9 @@ EkfEstimator::EkfEstimator(const domain::BallFlightModel& model, const EkfOption
   require(std::isfinite(o.initial_velocity_stddev) && o.initial_velocity_stddev > 0,
           "initial_velocity_stddev must be > 0");
   require(o.init_observations >= 2, "init_observations must be >= 2");
+  require(o.init_observations <= 16, "init_observations must be <= 16");
+  require(std::isfinite(o.init_outlier_threshold) && o.init_outlier_threshold >= 0,
+          "init_outlier_threshold must be >= 0");
   require(o.min_observations >= o.init_observations, "min_observations must be >= init_observations");
   require(std::isfinite(o.max_step) && o.max_step > 0, "max_step must be > 0");
 }
@@ -88,11 +92,82 @@ Vec6 EkfEstimator::propagate(const Vec6& x0, double dt, Mat6* jacobian) const {
   return x;
 }
 
+namespace {
+
+// Largest leave-one-out distance of the gravity line through pts (r_i / (1 - h_ii)).
+double max_leave_one_out(const std::vector<Observation>& pts, double g) {
+  const std::size_t n = pts.size();
+  if (n < 3) return 0.0;
+  const double t0 = pts.back().t;
+  double tm = 0;
+  for (const auto& o : pts) tm += o.t;
+  tm /= static_cast<double>(n);
+  double stt = 0;
+  Eigen::Vector3d sq = Eigen::Vector3d::Zero(), sqt = Eigen::Vector3d::Zero();
+  auto comp = [&](const Observation& o) {
+    Eigen::Vector3d q = o.position;
+    q.z() += 0.5 * g * (o.t - t0) * (o.t - t0);
+    return q;
+  };
+  for (const auto& o : pts) {
+    const double d = o.t - tm;
+    stt += d * d;
+    sq += comp(o);
+    sqt += comp(o) * d;
+  }
+  if (!(stt > 1e-12)) return std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d a = sq / static_cast<double>(n), b = sqt / stt;
+  double worst = 0;
+  for (const auto& o : pts) {
+    const double d = o.t - tm;
+    const double h = 1.0 / static_cast<double>(n) + d * d / stt;
+    const double r = (comp(o) - (a + b * d)).norm();
+    worst = std::max(worst, r / std::max(1e-9, 1.0 - h));
+  }
+  return worst;
+}
+
+}  // namespace
+
+bool EkfEstimator::choose_consistent_init() {
+  const double g = model_.gravity(), tol = options_.init_outlier_threshold;
+  const std::size_t want = static_cast<std::size_t>(options_.init_observations);
+  if (init_buffer_.size() == want) return max_leave_one_out(init_buffer_, g) <= tol;
+  // One or two more than wanted: the consistent subset of `want` newest-first candidates with
+  // the smallest leave-one-out error (dropping the odd observations).
+  const std::size_t n = init_buffer_.size();
+  double best = std::numeric_limits<double>::infinity();
+  std::vector<Observation> best_set;
+  for (std::size_t mask = 0; mask < (std::size_t{1} << n); ++mask) {
+    if (static_cast<std::size_t>(__builtin_popcountll(mask)) != want) continue;
+    if (!(mask & (std::size_t{1} << (n - 1)))) continue;  // keep the newest: the state is at its time
+    std::vector<Observation> set;
+    for (std::size_t i = 0; i < n; ++i)
+      if (mask & (std::size_t{1} << i)) set.push_back(init_buffer_[i]);
+    const double e = max_leave_one_out(set, g);
+    if (e <= tol && e < best) {
+      best = e;
+      best_set = std::move(set);
+    }
+  }
+  if (!best_set.empty()) {
+    init_buffer_ = std::move(best_set);
+    return true;
+  }
+  if (n >= want + 2) init_buffer_.erase(init_buffer_.begin());  // give up on the oldest
+  return false;
+}
+
 StateEstimate EkfEstimator::accept(const Observation& obs) {
   StateEstimate out;
   if (!initialised_) {
     init_buffer_.push_back(obs);
     if (static_cast<int>(init_buffer_.size()) < options_.init_observations) {
+      out.observations_used = static_cast<int>(init_buffer_.size());
+      return out;
+    }
+    if (options_.init_outlier_threshold > 0 && options_.init_observations >= 3 &&
+        !choose_consistent_init()) {
       out.observations_used = static_cast<int>(init_buffer_.size());
       return out;
     }

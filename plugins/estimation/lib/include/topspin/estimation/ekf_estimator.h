@@ -14,6 +14,9 @@
 // q * [[dt^3/3, dt^2/2], [dt^2/2, dt]] (x) I3 per propagation interval.
 // Initialisation (Algorithm 2 lines 3-4): after `init_observations` observations, p and v come
 // from a least-squares line through them with gravity removed; P0 = diag(sigma_p0^2, sigma_v0^2).
+// Before that line is used, each initial observation must be predicted by the line through the
+// others (leave-one-out, init_outlier_threshold); otherwise one more observation is awaited and
+// the odd one dropped (a hand detection at the start of a rally stroke; docs/estimation.md).
 //
 // Tunable options that matter: process_noise (model error: drag/Magnus/spin mismatch),
 // measurement_stddev (camera noise), initial_velocity_stddev. The filter is sensitive to them
@@ -41,6 +44,13 @@ struct EkfOptions {
   double initial_velocity_stddev = 1.0;
   // Observations used for the initial state (>= 2). Default 3.
   int init_observations = 3;
+  // Consistency check of the initial observations [m]: each must be predicted within this
+  // distance by the gravity line through the others (leave-one-out). If one is not (a hand
+  // detection that reached the start of a flight), the filter waits for one more observation
+  // and initialises from the best consistent subset of init_observations, dropping the odd one
+  // (at most 2 extra observations are waited for; then the oldest is dropped). Costs one frame
+  // only when the check fails. Default 0.03; 0 disables (the behaviour before 2026-12-13).
+  double init_outlier_threshold = 0.03;
   // The filter reports kNoEstimate until it has used this many observations (>= init).
   // Default 3.
   int min_observations = 3;
@@ -70,6 +80,10 @@ class EkfEstimator final : public StateEstimator {
   void on_reset() override;
 
  private:
+  // Initialisation consistency (init_outlier_threshold): true if init_buffer_ (possibly reduced
+  // to the best consistent subset) may initialise the filter now.
+  bool choose_consistent_init();
+
   domain::BallFlightModel model_;
   EkfOptions options_;
   bool initialised_ = false;
