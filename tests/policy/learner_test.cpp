@@ -201,6 +201,169 @@ TEST_F(LearnerTest, RefusesMismatchedAndCorruptPolicies) {
   EXPECT_THROW(Learner::load(tmp("nothing.policy"), &o), std::runtime_error);
 }
 
+namespace {
+
+double max_abs_diff(const Mlp& a, const Mlp& b) {
+  double d = 0;
+  for (std::size_t l = 0; l < a.layers.size(); ++l) {
+    d = std::max(d, (a.layers[l].weight - b.layers[l].weight).cwiseAbs().maxCoeff());
+    d = std::max(d, (a.layers[l].bias - b.layers[l].bias).cwiseAbs().maxCoeff());
+  }
+  return d;
+}
+
+}  // namespace
+
+TEST_F(LearnerTest, CriticEnsembleAveragesItsMembersAndSurvivesSaveAndLoad) {
+  LearnerOptions o = small(Algorithm::kAprg);
+  o.critic_ensemble = 3;
+  o.normalize_actions = true;
+  auto a = trained_learner(o, 25);
+  const auto snap = a->snapshot();
+  ASSERT_EQ(snap->critics.size(), 3u);
+  snap->validate();
+  // Independently initialised members.
+  EXPECT_GT(max_abs_diff(snap->critics[0], snap->critics[1]), 1e-3);
+  EXPECT_GT(max_abs_diff(snap->critics[1], snap->critics[2]), 1e-3);
+  PaperSimulation sim;
+  std::mt19937_64 rng(91);
+  for (int k = 0; k < 5; ++k) {
+    const Situation s = sim.next(rng);
+    const ActionVector act(0.1 * k - 0.2, 0.05 * k - 0.1, 1.0 + 0.1 * k);
+    // The ensemble's prediction is the mean of its members' (denormalised) outputs.
+    Eigen::VectorXd in(kStateDim + kActionDim);
+    in << snap->state_norm.normalize(s.state), snap->action_norm.normalize(snap->box.to_unit(act));
+    Eigen::VectorXd mean = Eigen::VectorXd::Zero(kOutcomeDim);
+    for (const auto& c : snap->critics) mean += snap->target_norm.denormalize(c.forward(in));
+    mean /= 3.0;
+    EXPECT_LT((snap->predicted_outcome(s.state, act) - mean).cwiseAbs().maxCoeff(), 1e-12);
+    // The Jet gradient through the ensemble and the action normalisation = central differences.
+    double r0 = 0;
+    const Eigen::Vector3d g = snap->reward_gradient_unit(s.state, s.goal, act, &r0);
+    EXPECT_NEAR(r0, snap->predicted_reward(s.state, s.goal, act), 1e-12);
+    for (int i = 0; i < 3; ++i) {
+      ActionVector up = snap->box.to_unit(act), dn = up;
+      up(i) += 1e-6;
+      dn(i) -= 1e-6;
+      const double fd = (snap->predicted_reward(s.state, s.goal, snap->box.from_unit(up)) -
+                         snap->predicted_reward(s.state, s.goal, snap->box.from_unit(dn))) / 2e-6;
+      EXPECT_NEAR(g(i), fd, 1e-5 * std::max(1.0, std::abs(fd)));
+    }
+  }
+  // Save, load, continue: bit-identical.
+  const std::string path = tmp("ensemble.policy");
+  a->save(path);
+  auto b = Learner::load(path, &o);
+  expect_same_snapshot(*a->snapshot(), *b->snapshot());
+  EXPECT_EQ(b->snapshot()->action_norm.mean, snap->action_norm.mean);
+  EXPECT_EQ(b->snapshot()->action_norm.scale, snap->action_norm.scale);
+  a->train(4);
+  b->train(4);
+  expect_same_snapshot(*a->snapshot(), *b->snapshot());
+  // Another ensemble size is refused, naming both.
+  LearnerOptions one = o;
+  one.critic_ensemble = 1;
+  try {
+    Learner::load(path, &one);
+    FAIL() << "accepted an ensemble of another size";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("critic ensemble has 3 members, expected 1"), std::string::npos) << e.what();
+  }
+  // DDPG keeps its single critic, TD3 its two.
+  LearnerOptions d = small(Algorithm::kDdpg);
+  d.critic_ensemble = 3;
+  EXPECT_EQ(Learner(d).snapshot()->critics.size(), 1u);
+  d.algorithm = Algorithm::kTd3;
+  EXPECT_EQ(Learner(d).snapshot()->critics.size(), 2u);
+}
+
+TEST_F(LearnerTest, ActionNormalisationIsTheWarmupActionsMeanAndStandardDeviation) {
+  for (const bool on : {false, true}) {
+    LearnerOptions o = small(Algorithm::kAprg);
+    o.normalize_actions = on;
+    Learner l(o);
+    PaperSimulation sim;
+    std::mt19937_64 rng(5), noise(6);
+    std::normal_distribution<double> g(0, 1);
+    std::vector<ActionVector> landed;
+    for (int e = 0; e < o.warmup_episodes; ++e) {
+      const Situation s = sim.next(rng);
+      ActionVector act = o.safe_action;
+      for (int i = 0; i < 3; ++i) act(i) += o.warmup_noise(i) * g(noise);
+      act = o.box.clamp(act);
+      const StrokeResult r = sim.execute(s, act, rng);
+      if (r.landed()) landed.push_back(o.box.to_unit(act));
+      l.add(Transition{s.state, s.goal, act, r.outcome, !r.landed()});
+    }
+    ASSERT_GE(landed.size(), 5u);
+    EXPECT_EQ(l.train(1).steps, 1);  // freezes the normalisation
+    const auto snap = l.snapshot();
+    if (!on) {
+      EXPECT_EQ(snap->action_norm.mean, Eigen::VectorXd::Zero(3));
+      EXPECT_EQ(snap->action_norm.scale, Eigen::VectorXd::Ones(3));
+      continue;
+    }
+    Eigen::Vector3d m = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero();
+    for (const auto& u : landed) m += u;
+    m /= static_cast<double>(landed.size());
+    for (const auto& u : landed) v += (u - m).cwiseAbs2();
+    v /= static_cast<double>(landed.size());
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(snap->action_norm.mean(i), m(i), 1e-12);
+      EXPECT_NEAR(snap->action_norm.scale(i), std::sqrt(v(i)), 1e-12);
+    }
+    // The warm-up noise (6 deg, 6 deg, 0.3 m/s) is 0.11-0.22 box units: the standardised
+    // critic input is about 5-9 times larger than the box units it replaces.
+    EXPECT_LT(snap->action_norm.scale.maxCoeff(), 0.3);
+    EXPECT_GT(snap->action_norm.scale.minCoeff(), 0.05);
+  }
+}
+
+TEST_F(LearnerTest, ZeroLossWeightLeavesTheHeightOutputRowUntrained) {
+  LearnerOptions o = small(Algorithm::kAprg);
+  o.outcome_loss_weights = Eigen::Vector3d(1.0, 1.0, 0.0);
+  const Mlp init = Learner(o).snapshot()->critics[0];
+  auto l = trained_learner(o, 20);
+  const auto snap = l->snapshot();
+  const Mlp& trained = snap->critics[0];
+  const auto& w0 = init.layers.back().weight;
+  const auto& w1 = trained.layers.back().weight;
+  // Rows 0, 1 (landing x, y) trained; row 2 (height) has a zero gradient: Adam leaves it as it was.
+  EXPECT_GT((w1.row(0) - w0.row(0)).cwiseAbs().maxCoeff(), 1e-4);
+  EXPECT_GT((w1.row(1) - w0.row(1)).cwiseAbs().maxCoeff(), 1e-4);
+  EXPECT_EQ(w1.row(2), w0.row(2));
+  EXPECT_EQ(trained.layers.back().bias(2), init.layers.back().bias(2));
+  EXPECT_NE(trained.layers.back().bias(0), init.layers.back().bias(0));
+}
+
+TEST_F(LearnerTest, LearningRateScheduleScalesTheUpdatesAfterTheWarmup) {
+  // The same data and seed; one learner keeps its rates, the other's decay to 1e-6 of them
+  // after its first post-warm-up call. Over the later calls its weights move ~1e-6 as far.
+  auto moved_after_first_call = [](LearnerOptions o) {
+    PaperSimulation sim;
+    std::mt19937_64 rng(4);
+    Learner l(o);
+    Mlp first;
+    for (int e = 0; e < 20; ++e) {
+      const Situation s = sim.next(rng);
+      const ActionVector act = o.box.clamp(o.safe_action + ActionVector(0.02 * (e % 5 - 2), 0.03 * (e % 3 - 1), 0.1 * (e % 4)));
+      const StrokeResult r = sim.execute(s, act, rng);
+      l.add(Transition{s.state, s.goal, act, r.outcome, !r.landed()});
+      l.train();
+      if (e + 1 == o.warmup_episodes) first = l.snapshot()->critics[0];
+    }
+    return max_abs_diff(l.snapshot()->critics[0], first);
+  };
+  LearnerOptions o = small(Algorithm::kAprg);
+  const double constant = moved_after_first_call(o);
+  o.lr_half_life = 1e-3;
+  o.lr_min_fraction = 1e-6;
+  const double decayed = moved_after_first_call(o);
+  EXPECT_GT(constant, 1e-3);
+  EXPECT_LT(decayed, 1e-4 * constant);
+  EXPECT_GT(decayed, 0.0);
+}
+
 TEST_F(LearnerTest, FailuresAreStoredWithThePseudoOutcomeAndBadTransitionsRefused) {
   Learner l(small(Algorithm::kPrg));
   StateVector s;
@@ -227,6 +390,25 @@ TEST_F(LearnerTest, OptionsRoundTripAndRefuseBadValues) {
   EXPECT_EQ(back.critic_hidden, o.critic_hidden);
   EXPECT_DOUBLE_EQ(back.critic_lr, 0.00123);
   EXPECT_EQ(back.seed, 99u);
+  LearnerOptions e = default_options(Algorithm::kAprg);
+  e.critic_ensemble = 4;
+  e.normalize_actions = !e.normalize_actions;
+  e.lr_half_life = 80;
+  e.lr_min_fraction = 0.25;
+  e.outcome_loss_weights = Eigen::Vector3d(1.0, 0.5, 0.1);
+  const LearnerOptions eb = options_from_json(options_to_json(e));
+  EXPECT_EQ(eb.critic_ensemble, 4);
+  EXPECT_EQ(eb.normalize_actions, e.normalize_actions);
+  EXPECT_DOUBLE_EQ(eb.lr_half_life, 80);
+  EXPECT_DOUBLE_EQ(eb.lr_min_fraction, 0.25);
+  EXPECT_EQ(eb.outcome_loss_weights, e.outcome_loss_weights);
+  LearnerOptions z;
+  EXPECT_THROW(set_option(z, "critic_ensemble", "0"); z.validate(), std::invalid_argument);
+  EXPECT_THROW(set_option(z, "normalize_actions", "2"), std::invalid_argument);
+  EXPECT_THROW(set_option(z, "outcome_loss_weights", "1,1"), std::invalid_argument);
+  LearnerOptions zw;
+  zw.outcome_loss_weights = Eigen::Vector3d::Zero();
+  EXPECT_THROW(zw.validate(), std::invalid_argument);
   LearnerOptions x;
   set_option(x, "safe_action", "0.1,-0.2,1.5");
   EXPECT_DOUBLE_EQ(x.safe_action(2), 1.5);
@@ -300,7 +482,7 @@ TEST_F(LearnerTest, BoundedRunAprgBeatsDdpgAndTd3OnTheSameSeed) {
 // The targets of issue 7 on the one-step simulation, measured exactly as `topspin learn-compare
 // --seeds 5 --episodes 200` does (same seeds 1-5, same held-out test set of 100 balls): APRG's
 // mean goal error after 200 episodes <= 40 mm (the paper: 40.6 mm) and below DDPG's and TD3's.
-// About 6 minutes on one core; run with TOPSPIN_LONG_TESTS=1.
+// About 3-6 minutes on one core (167 s on 2026-12-13); run with TOPSPIN_LONG_TESTS=1.
 TEST(LearnerLong, AprgReachesFortyMillimetresAfter200EpisodesAndBeatsDdpgAndTd3OnFiveSeeds) {
   const char* env = std::getenv("TOPSPIN_LONG_TESTS");
   if (env == nullptr || std::string(env) != "1") GTEST_SKIP() << "set TOPSPIN_LONG_TESTS=1 (about 6 minutes)";

@@ -89,8 +89,13 @@ void LearnerOptions::validate() const {
   };
   check_layers(critic_hidden, "critic_hidden");
   check_layers(actor_hidden, "actor_hidden");
+  if (critic_ensemble < 1 || critic_ensemble > 16) fail("critic_ensemble must be 1-16");
   for (double v : {critic_lr, actor_lr})
     if (!std::isfinite(v) || v <= 0 || v > 1) fail("learning rates must be in (0, 1]");
+  if (!std::isfinite(lr_half_life) || lr_half_life < 0) fail("lr_half_life must be >= 0");
+  if (!std::isfinite(lr_min_fraction) || lr_min_fraction <= 0 || lr_min_fraction > 1) fail("lr_min_fraction must be in (0, 1]");
+  if (!outcome_loss_weights.allFinite() || (outcome_loss_weights.array() < 0).any() || outcome_loss_weights.sum() <= 0)
+    fail("outcome_loss_weights must be >= 0 and not all 0");
   if (!std::isfinite(critic_weight_decay) || critic_weight_decay < 0) fail("critic_weight_decay must be >= 0");
   if (batch_size < 1 || batch_size > 65536) fail("batch_size must be 1-65536");
   if (train_steps < 0 || train_steps > 100000) fail("train_steps must be 0-100000");
@@ -133,10 +138,15 @@ std::string options_to_json(const LearnerOptions& o) {
   j["algorithm"] = to_string(o.algorithm);
   j["critic_hidden"] = o.critic_hidden;
   j["actor_hidden"] = o.actor_hidden;
+  j["critic_ensemble"] = o.critic_ensemble;
+  j["normalize_actions"] = o.normalize_actions ? 1 : 0;
   j["activation"] = to_string(o.activation);
   j["critic_lr"] = o.critic_lr;
   j["actor_lr"] = o.actor_lr;
   j["critic_weight_decay"] = o.critic_weight_decay;
+  j["lr_half_life"] = o.lr_half_life;
+  j["lr_min_fraction"] = o.lr_min_fraction;
+  j["outcome_loss_weights"] = vec(o.outcome_loss_weights);
   j["batch_size"] = o.batch_size;
   j["train_steps"] = o.train_steps;
   j["warmup_episodes"] = o.warmup_episodes;
@@ -166,6 +176,9 @@ LearnerOptions options_from_json(const std::string& text) {
   }
   if (!j.is_object()) throw std::invalid_argument("learner options: a JSON object is expected");
   LearnerOptions o;
+  // Options written before these keys existed describe learners trained without them.
+  if (!j.contains("critic_ensemble")) o.critic_ensemble = 1;
+  if (!j.contains("normalize_actions")) o.normalize_actions = false;
   for (auto it = j.begin(); it != j.end(); ++it) {
     const std::string& key = it.key();
     const json& v = it.value();
@@ -201,8 +214,8 @@ LearnerOptions options_from_json(const std::string& text) {
 }
 
 std::vector<std::string> option_keys() {
-  return {"algorithm",     "critic_hidden", "actor_hidden",  "activation",     "critic_lr",
-          "actor_lr",      "critic_weight_decay", "batch_size", "train_steps", "warmup_episodes",
+  return {"algorithm",     "critic_hidden", "actor_hidden",  "critic_ensemble", "normalize_actions", "activation",     "critic_lr",
+          "actor_lr",      "critic_weight_decay", "lr_half_life", "lr_min_fraction", "outcome_loss_weights", "batch_size", "train_steps", "warmup_episodes",
           "box_lower",     "box_upper",     "safe_action",   "warmup_noise",   "explore_noise",
           "post_opt_steps", "post_opt_step", "height_weight", "goal_lower",    "goal_upper",
           "goal_resample", "policy_delay",  "buffer_capacity", "seed"};
@@ -212,10 +225,22 @@ void set_option(LearnerOptions& o, const std::string& key, const std::string& va
   if (key == "algorithm") o.algorithm = algorithm_from_string(value);
   else if (key == "critic_hidden") o.critic_hidden = parse_layers(key, value);
   else if (key == "actor_hidden") o.actor_hidden = parse_layers(key, value);
-  else if (key == "activation") o.activation = activation_from_string(value);
+  else if (key == "critic_ensemble") o.critic_ensemble = static_cast<int>(parse_int(key, value));
+  else if (key == "normalize_actions") {
+    const long long v = parse_int(key, value);
+    if (v != 0 && v != 1) throw std::invalid_argument("option normalize_actions: 0 or 1 expected");
+    o.normalize_actions = v == 1;
+  } else if (key == "activation") o.activation = activation_from_string(value);
   else if (key == "critic_lr") o.critic_lr = parse_real(key, value);
   else if (key == "actor_lr") o.actor_lr = parse_real(key, value);
   else if (key == "critic_weight_decay") o.critic_weight_decay = parse_real(key, value);
+  else if (key == "lr_half_life") o.lr_half_life = parse_real(key, value);
+  else if (key == "lr_min_fraction") o.lr_min_fraction = parse_real(key, value);
+  else if (key == "outcome_loss_weights") {
+    const auto v = parse_reals(key, value);
+    if (v.size() != 3) throw std::invalid_argument("option outcome_loss_weights: three numbers expected (x, y, h)");
+    o.outcome_loss_weights = Eigen::Vector3d(v[0], v[1], v[2]);
+  }
   else if (key == "batch_size") o.batch_size = static_cast<int>(parse_int(key, value));
   else if (key == "train_steps") o.train_steps = static_cast<int>(parse_int(key, value));
   else if (key == "warmup_episodes") o.warmup_episodes = static_cast<int>(parse_int(key, value));

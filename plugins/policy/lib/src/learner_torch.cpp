@@ -37,36 +37,61 @@ torch::Tensor activate(const torch::Tensor& x, Activation a) {
 }
 
 // An MLP whose weights and biases live in one flat parameter tensor (one Adam state per network:
-// the optimiser's per-tensor overhead dominates for networks this small). Layer l's weight is
-// the view flat[w_off[l] : w_off[l] + out*in] as (out x in), its bias the next `out` numbers.
+// the optimiser's per-tensor overhead dominates for networks this small). With K = `members` > 1
+// it is an ensemble of K MLPs of the same shape evaluated in one batched matrix product per
+// layer (torch::baddbmm), so an ensemble costs little more than one network. Layer l's weights
+// are flat[offset[l] : offset[l] + K*out*in] as (K x out x in), its biases the next K*out numbers.
 struct Net {
   torch::Tensor flat;  // requires grad
   std::vector<std::int64_t> in, out, offset;
   Activation act = Activation::kTanh;
+  std::int64_t members = 1;
 
   std::size_t layers() const { return in.size(); }
   torch::Tensor weight(std::size_t l) const { return flat.narrow(0, offset[l], out[l] * in[l]).view({out[l], in[l]}); }
   torch::Tensor bias(std::size_t l) const { return flat.narrow(0, offset[l] + out[l] * in[l], out[l]); }
+  torch::Tensor weights(std::size_t l) const {
+    return flat.narrow(0, offset[l], members * out[l] * in[l]).view({members, out[l], in[l]});
+  }
+  torch::Tensor biases(std::size_t l) const {
+    return flat.narrow(0, offset[l] + members * out[l] * in[l], members * out[l]).view({members, 1, out[l]});
+  }
+  // Member k's weight (out x in) and bias (out), views into flat.
+  torch::Tensor member_weight(std::size_t l, std::int64_t k) const { return members == 1 ? weight(l) : weights(l).select(0, k); }
+  torch::Tensor member_bias(std::size_t l, std::int64_t k) const {
+    return members == 1 ? bias(l) : biases(l).select(0, k).view({out[l]});
+  }
+  // x: (B x in). One member: (B x out); K members: (K x B x out).
   torch::Tensor forward(const torch::Tensor& x) const {
-    torch::Tensor h = x;
+    if (members == 1) {
+      torch::Tensor h = x;
+      for (std::size_t l = 0; l < layers(); ++l) {
+        h = torch::addmm(bias(l), h, weight(l).t());
+        if (l + 1 < layers()) h = activate(h, act);
+      }
+      return h;
+    }
+    torch::Tensor h = x.unsqueeze(0).expand({members, x.size(0), x.size(1)});
     for (std::size_t l = 0; l < layers(); ++l) {
-      h = torch::addmm(bias(l), h, weight(l).t());
+      h = torch::baddbmm(biases(l), h, weights(l).transpose(1, 2));
       if (l + 1 < layers()) h = activate(h, act);
     }
     return h;
   }
   std::vector<torch::Tensor> parameters() const { return {flat}; }
-  Mlp to_mlp() const {
+  Mlp to_mlp(std::int64_t k = 0) const {
     Mlp m;
     m.activation = act;
     const auto f = flat.detach().contiguous();
     const double* p = f.data_ptr<double>();
     for (std::size_t l = 0; l < layers(); ++l) {
       DenseLayer L;
+      const double* w = p + offset[l] + k * out[l] * in[l];
+      const double* b = p + offset[l] + members * out[l] * in[l] + k * out[l];
       L.weight.resize(out[l], in[l]);
       for (std::int64_t i = 0; i < out[l]; ++i)
-        for (std::int64_t j = 0; j < in[l]; ++j) L.weight(i, j) = p[offset[l] + i * in[l] + j];
-      L.bias = Eigen::Map<const Eigen::VectorXd>(p + offset[l] + out[l] * in[l], out[l]);
+        for (std::int64_t j = 0; j < in[l]; ++j) L.weight(i, j) = w[i * in[l] + j];
+      L.bias = Eigen::Map<const Eigen::VectorXd>(b, out[l]);
       m.layers.push_back(std::move(L));
     }
     return m;
@@ -74,26 +99,38 @@ struct Net {
 };
 
 // PyTorch's default Linear initialisation, U(-1/sqrt(fan_in), 1/sqrt(fan_in)), drawn from our
-// own generator; the last layer is scaled by `last_scale`.
-Net make_net(int in, const std::vector<int>& hidden, int out, Activation act, std::uint64_t seed, double last_scale) {
-  std::mt19937_64 rng(seed);
+// own generator; the last layer is scaled by `last_scale`. Member k of an ensemble is drawn
+// from seeds[k] in the order of a single network (weights, then biases, layer by layer).
+Net make_net(int in, const std::vector<int>& hidden, int out, Activation act, const std::vector<std::uint64_t>& seeds,
+             double last_scale) {
   Net n;
   n.act = act;
+  n.members = static_cast<std::int64_t>(seeds.size());
+  const std::int64_t K = n.members;
   std::vector<int> sizes{in};
   sizes.insert(sizes.end(), hidden.begin(), hidden.end());
   sizes.push_back(out);
-  std::vector<double> values;
+  std::int64_t total = 0;
   for (std::size_t l = 0; l + 1 < sizes.size(); ++l) {
-    const int fi = sizes[l], fo = sizes[l + 1];
-    double bound = 1.0 / std::sqrt(static_cast<double>(fi));
-    if (l + 2 == sizes.size()) bound *= last_scale;
-    std::uniform_real_distribution<double> u(-bound, bound);
-    n.in.push_back(fi);
-    n.out.push_back(fo);
-    n.offset.push_back(static_cast<std::int64_t>(values.size()));
-    for (int k = 0; k < fo * fi + fo; ++k) values.push_back(u(rng));
+    n.in.push_back(sizes[l]);
+    n.out.push_back(sizes[l + 1]);
+    n.offset.push_back(total);
+    total += K * (static_cast<std::int64_t>(sizes[l + 1]) * sizes[l] + sizes[l + 1]);
   }
-  n.flat = torch::from_blob(values.data(), {static_cast<std::int64_t>(values.size())}, kF64).clone().set_requires_grad(true);
+  std::vector<double> values(static_cast<std::size_t>(total));
+  for (std::int64_t k = 0; k < K; ++k) {
+    std::mt19937_64 rng(seeds[static_cast<std::size_t>(k)]);
+    for (std::size_t l = 0; l + 1 < sizes.size(); ++l) {
+      const std::int64_t fi = sizes[l], fo = sizes[l + 1];
+      double bound = 1.0 / std::sqrt(static_cast<double>(fi));
+      if (l + 2 == sizes.size()) bound *= last_scale;
+      std::uniform_real_distribution<double> u(-bound, bound);
+      const std::int64_t w0 = n.offset[l] + k * fo * fi, b0 = n.offset[l] + K * fo * fi + k * fo;
+      for (std::int64_t i = 0; i < fo * fi; ++i) values[static_cast<std::size_t>(w0 + i)] = u(rng);
+      for (std::int64_t i = 0; i < fo; ++i) values[static_cast<std::size_t>(b0 + i)] = u(rng);
+    }
+  }
+  n.flat = torch::from_blob(values.data(), {total}, kF64).clone().set_requires_grad(true);
   return n;
 }
 
@@ -131,19 +168,30 @@ struct Learner::Impl {
   std::int64_t updates = 0;
   // Normalisation (frozen at the first training call).
   bool normalized = false;
-  Normalizer state_norm, goal_norm, target_norm;
+  Normalizer state_norm, goal_norm, target_norm, action_norm;
+  torch::Tensor action_mean_t, action_scale_t;  // action_norm as tensors [3]
 
   bool param() const { return parametrized_reward(o.algorithm); }
   int target_dim() const { return param() ? kOutcomeDim : 1; }
+  int critic_count() const {
+    if (o.algorithm == Algorithm::kTd3) return 2;
+    return param() ? o.critic_ensemble : 1;
+  }
   int critic_in() const { return param() ? kStateDim + kActionDim : kStateDim + kGoalDim + kActionDim; }
 
   explicit Impl(const LearnerOptions& options) : o(options), rng(splitmix(options.seed)) {
     o.validate();
-    actor = make_net(kStateDim + kGoalDim, o.actor_hidden, kActionDim, o.activation, splitmix(o.seed ^ 0xA11CE), 3e-3);
-    const int nc = o.algorithm == Algorithm::kTd3 ? 2 : 1;
-    for (int c = 0; c < nc; ++c)
-      critics.push_back(make_net(critic_in(), o.critic_hidden, target_dim(), o.activation,
-                                 splitmix(o.seed ^ (0xC0FFEEull + static_cast<std::uint64_t>(c))), 1.0));
+    actor = make_net(kStateDim + kGoalDim, o.actor_hidden, kActionDim, o.activation, {splitmix(o.seed ^ 0xA11CE)}, 3e-3);
+    auto critic_seed = [&](int c) { return splitmix(o.seed ^ (0xC0FFEEull + static_cast<std::uint64_t>(c))); };
+    if (o.algorithm == Algorithm::kTd3) {
+      for (int c = 0; c < 2; ++c)
+        critics.push_back(make_net(critic_in(), o.critic_hidden, target_dim(), o.activation, {critic_seed(c)}, 1.0));
+    } else {
+      // DDPG: one critic; APRG, PRG: one (batched) ensemble of critic_count() members.
+      std::vector<std::uint64_t> seeds;
+      for (int c = 0; c < critic_count(); ++c) seeds.push_back(critic_seed(c));
+      critics.push_back(make_net(critic_in(), o.critic_hidden, target_dim(), o.activation, seeds, 1.0));
+    }
     const ActionVector us = o.box.to_unit(o.safe_action);
     std::vector<double> off(3);
     for (int i = 0; i < 3; ++i) off[static_cast<std::size_t>(i)] = std::atanh(std::clamp(us(i), -0.95, 0.95));
@@ -155,6 +203,14 @@ struct Learner::Impl {
     goal_norm.scale = (0.5 * (o.goal_region.upper - o.goal_region.lower)).cwiseMax(0.05);
     target_norm.mean = Eigen::VectorXd::Zero(target_dim());
     target_norm.scale = Eigen::VectorXd::Ones(target_dim());
+    action_norm.mean = Eigen::VectorXd::Zero(kActionDim);
+    action_norm.scale = Eigen::VectorXd::Ones(kActionDim);
+    sync_action_tensors();
+  }
+
+  void sync_action_tensors() {
+    action_mean_t = torch::from_blob(action_norm.mean.data(), {kActionDim}, kF64).clone();
+    action_scale_t = torch::from_blob(action_norm.scale.data(), {kActionDim}, kF64).clone();
   }
 
   void make_optimizers() {
@@ -164,6 +220,19 @@ struct Learner::Impl {
       for (const auto& p : c.parameters()) cp.push_back(p);
     critic_opt = std::make_unique<torch::optim::Adam>(
         cp, torch::optim::AdamOptions(o.critic_lr).weight_decay(o.critic_weight_decay));
+  }
+
+  // The learning-rate schedule (LearnerOptions::lr_half_life), a function of the episode count
+  // only, so a saved and loaded learner continues with the same rates.
+  void apply_lr_schedule() {
+    if (!(o.lr_half_life > 0)) return;
+    const double e = static_cast<double>(std::max<std::int64_t>(0, episodes - o.warmup_episodes));
+    const double f = std::max(o.lr_min_fraction, std::pow(0.5, e / o.lr_half_life));
+    auto set = [](torch::optim::Adam& opt, double lr) {
+      for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
+    };
+    set(*actor_opt, o.actor_lr * f);
+    set(*critic_opt, o.critic_lr * f);
   }
 
   double reward_of(const Transition& t) const { return stroke_reward(t.outcome, t.goal, o.height_weight); }
@@ -197,6 +266,16 @@ struct Learner::Impl {
     tv /= n;
     target_norm.mean = tm;
     target_norm.scale = tv.cwiseSqrt().cwiseMax(0.02);
+    if (o.normalize_actions) {
+      Eigen::VectorXd am = Eigen::VectorXd::Zero(kActionDim), av = Eigen::VectorXd::Zero(kActionDim);
+      for (auto* t : use) am += o.box.to_unit(t->action);
+      am /= n;
+      for (auto* t : use) av += (o.box.to_unit(t->action) - am).cwiseAbs2();
+      av /= n;
+      action_norm.mean = am;
+      action_norm.scale = av.cwiseSqrt().cwiseMax(0.01);
+      sync_action_tensors();
+    }
     normalized = true;
   }
 
@@ -223,7 +302,7 @@ struct Learner::Impl {
       const Transition& t = buffer[static_cast<std::size_t>(pick(rng))];
       const Eigen::VectorXd s = state_norm.normalize(t.state);
       const Eigen::VectorXd gs = goal_norm.normalize(t.goal);
-      const ActionVector u = o.box.to_unit(t.action);
+      const Eigen::VectorXd u = action_norm.normalize(o.box.to_unit(t.action));
       double* rc = &xc[static_cast<std::size_t>(i * ci)];
       int k = 0;
       for (int j = 0; j < kStateDim; ++j) rc[k++] = s(j);
@@ -252,8 +331,22 @@ struct Learner::Impl {
     const torch::Tensor Y = tensor_from(y, B, target_dim());
     // Critic(s).
     critic_opt->zero_grad();
-    torch::Tensor lc = torch::mse_loss(critics[0].forward(Xc), Y);
-    for (std::size_t c = 1; c < critics.size(); ++c) lc = lc + torch::mse_loss(critics[c].forward(Xc), Y);
+    const bool weighted = param() && (o.outcome_loss_weights.array() != 1.0).any();
+    torch::Tensor W;
+    if (weighted) W = torch::from_blob(const_cast<double*>(o.outcome_loss_weights.data()), {1, kOutcomeDim}, kF64).clone();
+    auto critic_loss = [&](const Net& c) {
+      // An ensemble's loss is the sum of its members' losses (each member's gradient is that
+      // of its own mean squared error).
+      if (!weighted) {
+        if (c.members == 1) return torch::mse_loss(c.forward(Xc), Y);
+        return torch::mse_loss(c.forward(Xc), Y.unsqueeze(0).expand({c.members, Y.size(0), Y.size(1)})) *
+               static_cast<double>(c.members);
+      }
+      const torch::Tensor d = c.forward(Xc) - Y;
+      return (d * d * W).mean() * static_cast<double>(c.members);
+    };
+    torch::Tensor lc = critic_loss(critics[0]);
+    for (std::size_t c = 1; c < critics.size(); ++c) lc = lc + critic_loss(critics[c]);
     lc.backward();
     critic_opt->step();
     ++updates;
@@ -269,13 +362,16 @@ struct Learner::Impl {
         const torch::Tensor G = tensor_from(graw, B, kGoalDim);
         const torch::Tensor mean = torch::from_blob(target_norm.mean.data(), {kOutcomeDim}, kF64).clone();
         const torch::Tensor scale = torch::from_blob(target_norm.scale.data(), {kOutcomeDim}, kF64).clone();
-        const torch::Tensor q = critics[0].forward(torch::cat({Sn, u}, 1)) * scale + mean;
+        const torch::Tensor xq = torch::cat({Sn, (u - action_mean_t) / action_scale_t}, 1);
+        torch::Tensor qn = critics[0].forward(xq);
+        if (critics[0].members > 1) qn = qn.mean(0);  // the ensemble's mean prediction
+        const torch::Tensor q = qn * scale + mean;
         const torch::Tensor d = G - q.slice(1, 0, 2);
         const torch::Tensor dist = torch::sqrt((d * d).sum(1) + kGoalDistanceEpsilon);
         la = (dist + o.height_weight * q.select(1, 2)).mean();
       } else {
         const torch::Tensor Gn = tensor_from(gn_store, B, kGoalDim);
-        la = -critics[0].forward(torch::cat({Sn, Gn, u}, 1)).mean();
+        la = -critics[0].forward(torch::cat({Sn, Gn, (u - action_mean_t) / action_scale_t}, 1)).mean();
       }
       la.backward();
       actor_opt->step();
@@ -294,10 +390,12 @@ struct Learner::Impl {
     s->state_norm = state_norm;
     s->goal_norm = goal_norm;
     s->target_norm = target_norm;
+    s->action_norm = action_norm;
     const auto off = actor_offset.contiguous();
     for (int i = 0; i < 3; ++i) s->actor_offset(i) = off.data_ptr<double>()[i];
     s->actor = actor.to_mlp();
-    for (const auto& c : critics) s->critics.push_back(c.to_mlp());
+    for (const auto& c : critics)
+      for (std::int64_t k = 0; k < c.members; ++k) s->critics.push_back(c.to_mlp(k));
     s->updates = updates;
     s->episodes = episodes;
     return s;
@@ -338,6 +436,7 @@ TrainStats Learner::train(int steps) {
   if (!warmed_up() || impl_->buffer.empty() || steps <= 0) return st;
   const auto t0 = std::chrono::steady_clock::now();
   if (!impl_->normalized) impl_->freeze_normalization();
+  impl_->apply_lr_schedule();
   double lc = 0, la = 0;
   int na = 0;
   for (int i = 0; i < steps; ++i) {
@@ -380,6 +479,8 @@ PolicyArchive Learner::to_archive() const {
   add_vec("norm/goal_scale", m.goal_norm.scale);
   add_vec("norm/target_mean", m.target_norm.mean);
   add_vec("norm/target_scale", m.target_norm.scale);
+  add_vec("norm/action_mean", m.action_norm.mean);
+  add_vec("norm/action_scale", m.action_norm.scale);
   auto add_tensor = [&](const std::string& name, const torch::Tensor& t) {
     const auto c = t.detach().contiguous();
     std::vector<std::uint64_t> shape;
@@ -387,14 +488,17 @@ PolicyArchive Learner::to_archive() const {
     a.add_reals(name, shape, std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel()));
   };
   add_tensor("net/actor_offset", m.actor_offset);
-  auto add_net = [&](const std::string& prefix, const Net& n) {
+  auto add_net = [&](const std::string& prefix, const Net& n, std::int64_t k) {
     for (std::size_t l = 0; l < n.layers(); ++l) {
-      add_tensor(prefix + "/w" + std::to_string(l), n.weight(l));
-      add_tensor(prefix + "/b" + std::to_string(l), n.bias(l));
+      add_tensor(prefix + "/w" + std::to_string(l), n.member_weight(l, k));
+      add_tensor(prefix + "/b" + std::to_string(l), n.member_bias(l, k));
     }
   };
-  add_net("net/actor", m.actor);
-  for (std::size_t c = 0; c < m.critics.size(); ++c) add_net("net/critic" + std::to_string(c), m.critics[c]);
+  add_net("net/actor", m.actor, 0);
+  // One record set per critic (ensemble members numbered on).
+  std::size_t ci = 0;
+  for (const auto& c : m.critics)
+    for (std::int64_t k = 0; k < c.members; ++k) add_net("net/critic" + std::to_string(ci++), c, k);
   auto add_adam = [&](const std::string& prefix, torch::optim::Adam& opt) {
     const auto& params = opt.param_groups().at(0).params();
     std::vector<std::int64_t> steps;
@@ -453,6 +557,9 @@ std::unique_ptr<Learner> Learner::from_archive(const PolicyArchive& a, const Lea
     if (o.actor_hidden != expected->actor_hidden)
       throw fail("its actor has hidden layers " + layers_text(o.actor_hidden) + ", expected " +
                  layers_text(expected->actor_hidden));
+    if (parametrized_reward(o.algorithm) && o.critic_ensemble != expected->critic_ensemble)
+      throw fail("its critic ensemble has " + std::to_string(o.critic_ensemble) + " members, expected " +
+                 std::to_string(expected->critic_ensemble));
     if (o.activation != expected->activation)
       throw fail("its activation is " + to_string(o.activation) + ", expected " + to_string(expected->activation));
     if (!o.box.lower.isApprox(expected->box.lower, 1e-12) || !o.box.upper.isApprox(expected->box.upper, 1e-12))
@@ -479,18 +586,20 @@ std::unique_ptr<Learner> Learner::from_archive(const PolicyArchive& a, const Lea
       v = Eigen::Map<const Eigen::VectorXd>(r.reals.data(), size);
     };
     load_tensor("net/actor_offset", m.actor_offset);
-    auto load_net = [&](const std::string& prefix, Net& n) {
+    auto load_net = [&](const std::string& prefix, Net& n, std::int64_t k) {
       for (std::size_t l = 0; l < n.layers(); ++l) {
-        torch::Tensor w = n.weight(l), b = n.bias(l);  // views into n.flat
+        torch::Tensor w = n.member_weight(l, k), b = n.member_bias(l, k);  // views into n.flat
         load_tensor(prefix + "/w" + std::to_string(l), w);
         load_tensor(prefix + "/b" + std::to_string(l), b);
       }
       if (a.has(prefix + "/w" + std::to_string(n.layers())))
         throw fail(prefix + " has more layers than its options say");
     };
-    load_net("net/actor", m.actor);
-    for (std::size_t c = 0; c < m.critics.size(); ++c) load_net("net/critic" + std::to_string(c), m.critics[c]);
-    if (a.has("net/critic" + std::to_string(m.critics.size()) + "/w0")) throw fail("it holds more critics than " + to_string(o.algorithm) + " has");
+    load_net("net/actor", m.actor, 0);
+    std::size_t ci = 0;
+    for (auto& c : m.critics)
+      for (std::int64_t k = 0; k < c.members; ++k) load_net("net/critic" + std::to_string(ci++), c, k);
+    if (a.has("net/critic" + std::to_string(ci) + "/w0")) throw fail("it holds more critics than " + to_string(o.algorithm) + " has");
     m.make_optimizers();
     auto load_adam = [&](const std::string& prefix, torch::optim::Adam& opt) {
       const auto& params = opt.param_groups().at(0).params();
@@ -520,8 +629,16 @@ std::unique_ptr<Learner> Learner::from_archive(const PolicyArchive& a, const Lea
     load_vec("norm/goal_scale", m.goal_norm.scale, kGoalDim);
     load_vec("norm/target_mean", m.target_norm.mean, m.target_dim());
     load_vec("norm/target_scale", m.target_norm.scale, m.target_dim());
+    // Files written before the action normalisation existed have no action records: their
+    // critics saw box units (the identity).
+    if (a.has("norm/action_mean") || a.has("norm/action_scale")) {
+      load_vec("norm/action_mean", m.action_norm.mean, kActionDim);
+      load_vec("norm/action_scale", m.action_norm.scale, kActionDim);
+    }
+    m.sync_action_tensors();
     if ((m.state_norm.scale.array() <= 0).any() || (m.goal_norm.scale.array() <= 0).any() ||
-        (m.target_norm.scale.array() <= 0).any())
+        (m.target_norm.scale.array() <= 0).any() || (m.action_norm.scale.array() <= 0).any() ||
+        !m.action_norm.mean.allFinite() || !m.action_norm.scale.allFinite())
       throw fail("a normalisation scale is not positive");
     const PolicyRecord& bs = a.reals("buffer/state");
     if (bs.shape.size() != 2) throw fail("buffer/state must be a matrix");

@@ -110,11 +110,16 @@ void PolicySnapshot::validate() const {
   };
   check_norm(state_norm, kStateDim, "state");
   check_norm(goal_norm, kGoalDim, "goal");
+  check_norm(action_norm, kActionDim, "action");
   const bool param = parametrized_reward(algorithm);
   check_norm(target_norm, param ? kOutcomeDim : 1, "target");
   check_net(actor, kStateDim + kGoalDim, kActionDim, "actor");
-  const std::size_t n_critics = algorithm == Algorithm::kTd3 ? 2 : 1;
-  if (critics.size() != n_critics) fail("expected " + std::to_string(n_critics) + " critic(s)");
+  if (algorithm == Algorithm::kTd3 || algorithm == Algorithm::kDdpg) {
+    const std::size_t n_critics = algorithm == Algorithm::kTd3 ? 2 : 1;
+    if (critics.size() != n_critics) fail("expected " + std::to_string(n_critics) + " critic(s)");
+  } else if (critics.empty() || critics.size() > 16) {
+    fail("expected 1-16 critics (the ensemble)");
+  }
   for (const auto& c : critics)
     check_net(c, param ? kStateDim + kActionDim : kStateDim + kGoalDim + kActionDim, param ? kOutcomeDim : 1, "critic");
   if (!actor_offset.allFinite()) fail("actor offset not finite");
@@ -141,10 +146,17 @@ Eigen::Vector3d PolicySnapshot::reward_gradient_unit(const StateVector& state, c
   for (int i = 0; i < kStateDim; ++i) in.emplace_back(sn(i));
   if (!parametrized_reward(algorithm))
     for (int i = 0; i < kGoalDim; ++i) in.emplace_back(gn(i));
-  for (int i = 0; i < kActionDim; ++i) in.emplace_back(u0(i), i);
-  const std::vector<Jet3> out = forward_any(critics.front(), in);
+  for (int i = 0; i < kActionDim; ++i) in.push_back((Jet3(u0(i), i) - action_norm.mean(i)) / action_norm.scale(i));
+  std::vector<Jet3> out = forward_any(critics.front(), in);
   Jet3 r;
   if (parametrized_reward(algorithm)) {
+    // The ensemble's mean prediction (one critic: itself).
+    for (std::size_t c = 1; c < critics.size(); ++c) {
+      const std::vector<Jet3> oc = forward_any(critics[c], in);
+      for (std::size_t k = 0; k < out.size(); ++k) out[k] += oc[k];
+    }
+    if (critics.size() > 1)
+      for (auto& v : out) v /= static_cast<double>(critics.size());
     const Jet3 qx = out[0] * target_norm.scale(0) + target_norm.mean(0);
     const Jet3 qy = out[1] * target_norm.scale(1) + target_norm.mean(1);
     const Jet3 qh = out[2] * target_norm.scale(2) + target_norm.mean(2);
@@ -164,7 +176,7 @@ double PolicySnapshot::predicted_reward(const StateVector& state, const GoalVect
     return -std::sqrt(dx * dx + dy * dy + kGoalDistanceEpsilon) - height_weight * q.z();
   }
   Eigen::VectorXd in(kStateDim + kGoalDim + kActionDim);
-  in << state_norm.normalize(state), goal_norm.normalize(goal), box.to_unit(box.clamp(action));
+  in << state_norm.normalize(state), goal_norm.normalize(goal), action_norm.normalize(box.to_unit(box.clamp(action)));
   return critics.front().forward(in)(0) * target_norm.scale(0) + target_norm.mean(0);
 }
 
@@ -172,8 +184,11 @@ OutcomeVector PolicySnapshot::predicted_outcome(const StateVector& state, const 
   if (!parametrized_reward(algorithm)) throw std::logic_error("predicted_outcome: the " + to_string(algorithm) +
                                                               " critic predicts the reward, not its parameters");
   Eigen::VectorXd in(kStateDim + kActionDim);
-  in << state_norm.normalize(state), box.to_unit(box.clamp(action));
-  return target_norm.denormalize(critics.front().forward(in));
+  in << state_norm.normalize(state), action_norm.normalize(box.to_unit(box.clamp(action)));
+  Eigen::VectorXd out = critics.front().forward(in);
+  for (std::size_t c = 1; c < critics.size(); ++c) out += critics[c].forward(in);
+  out /= static_cast<double>(critics.size());
+  return target_norm.denormalize(out);
 }
 
 ActionVector PolicySnapshot::post_optimize(const StateVector& state, const GoalVector& goal, const ActionVector& a0) const {

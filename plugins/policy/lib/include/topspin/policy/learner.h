@@ -27,6 +27,11 @@
 // i.e. "the ball stayed at the robot": the critic learns that the action's region is bad, so
 // the actor moves away from it (issue 7, Safety).
 //
+// Inputs of the networks: the state standardised with the warm-up's statistics, the goal
+// relative to the goal region, the critics' action input standardised with the warm-up
+// actions' statistics (normalize_actions); the critics' targets standardised too. APRG and
+// PRG average an ensemble of critic_ensemble critics (one batched network).
+//
 // Automatic differentiation: libtorch (double precision, CPU). Weight initialisation, minibatch
 // sampling and goal resampling use the learner's own std::mt19937_64 (seeded from `seed`), not
 // torch's global generator, so two learners with one seed train bit-identically on one thread.
@@ -53,6 +58,16 @@ struct LearnerOptions {
   // Hidden layer widths of the critic(s) and of the actor. Default {64, 64} each.
   std::vector<int> critic_hidden{64, 64};
   std::vector<int> actor_hidden{64, 64};
+  // APRG, PRG: number of critics in the ensemble [-], 1-16. Default 3. Each member is
+  // initialised from its own seed and trained on the same minibatches (one batched network,
+  // so 3 members cost about 1.5 single critics); the actor, the post-optimisation and
+  // predicted_outcome use the members' mean prediction. Why: after 200 episodes the goal
+  // error is the critic's error in the predicted landing point (post-optimisation drives the
+  // prediction onto the goal; a true-simulator search from the same action reaches 4 mm), and
+  // averaging independently initialised regressors lowers its variance (docs/learning.md
+  // section 6: 40.4 -> 36.9 mm on seeds 1-5, 38.4 -> 33.0 mm on seeds 6-10).
+  // DDPG has one critic, TD3 two (their own rule); the option is ignored for them.
+  int critic_ensemble = 3;
   // Hidden activation. Default ELU (smooth enough for the actor and post-optimisation, which
   // follow the critic's gradient with respect to the action; it generalised best from 200
   // episodes, docs/learning.md).
@@ -60,12 +75,30 @@ struct LearnerOptions {
   // Adam learning rates of critic(s) and actor [-]. Defaults 6e-3 and 1e-3.
   double critic_lr = 6e-3;
   double actor_lr = 1e-3;
+  // Learning-rate schedule of critic(s) and actor: after the warm-up both rates are multiplied
+  // by max(lr_min_fraction, 0.5^(e / lr_half_life)), e = episodes since the warm-up ended.
+  // lr_half_life [episodes], 0 = constant rates (the default); lr_min_fraction [-] in (0, 1],
+  // default 0.1 (online learning never stops adapting).
+  double lr_half_life = 0;
+  double lr_min_fraction = 0.1;
+  // APRG, PRG: weights of the critic's squared errors of the standardised landing x, landing
+  // y and height [-]. Default (1, 1, 1).
+  Eigen::Vector3d outcome_loss_weights = Eigen::Vector3d(1.0, 1.0, 1.0);
   // L2 weight decay of the critic(s) [-]. Default 0.
   double critic_weight_decay = 0.0;
+  // Standardise the critics' action input with the mean and standard deviation (box units,
+  // floor 0.01) of the warm-up's actions, frozen with the state's normalisation. Default true.
+  // false: the critic sees box units u in [-1, 1], where the warm-up's actions have a standard
+  // deviation of only 0.11-0.22 while the standardised state has 1: the input the outcome
+  // depends on most is the smallest one (docs/learning.md section 6: 43.5 -> 40.4 mm on
+  // seeds 1-5, 41.1 -> 38.4 mm on seeds 6-10). The post-optimisation still steps in box units.
+  bool normalize_actions = true;
   // Minibatch size (capped at the buffer size). Default 64.
   int batch_size = 64;
-  // Minibatch updates per train() call (one call per episode after the warm-up). Default 40.
-  int train_steps = 40;
+  // Minibatch updates per train() call (one call per episode after the warm-up). Default 30
+  // (with the 3-critic ensemble: 40 gave 36.9 mm but an update of 122 ms CPU, over issue 7's
+  // 100 ms; 30 keeps both targets, docs/learning.md sections 6 and 8).
+  int train_steps = 30;
   // Episodes of the warm-up phase (safe action + noise, no training). Default 30 (the paper).
   int warmup_episodes = 30;
   // The safe box every action is clamped into.
@@ -103,8 +136,9 @@ struct LearnerOptions {
 };
 
 // Defaults for each algorithm: one shared configuration (APRG's; the baselines use it too),
-// with post-optimisation only for APRG and goal resampling only for APRG/PRG. The search of
-// docs/learning.md section 6 found no better APRG configuration.
+// with post-optimisation only for APRG and goal resampling only for APRG/PRG. Section 6 of
+// docs/learning.md gives the measurements behind them (the standardised action input and the
+// 3-critic ensemble: 43.5 -> 39.8 mm after 200 episodes on seeds 1-5, 41.1 -> 34.0 on 6-10).
 LearnerOptions default_options(Algorithm algorithm);
 
 // Options as JSON text and back (the policy file stores them; the commands read overrides).

@@ -85,9 +85,13 @@ struct PolicySnapshot {
   Normalizer state_norm;           // 9
   Normalizer goal_norm;            // 2
   Normalizer target_norm;          // critic outputs: 3 (APRG, PRG) or 1 (DDPG, TD3)
+  // The critics' action input: box units u, standardised (u - mean) / scale. Identity (mean 0,
+  // scale 1: the critic sees box units) unless LearnerOptions::normalize_actions.
+  Normalizer action_norm{Eigen::VectorXd::Zero(kActionDim), Eigen::VectorXd::Ones(kActionDim)};
   ActionVector actor_offset = ActionVector::Zero();  // atanh(u_safe)
   Mlp actor;                       // [state_n, goal_n] -> z (3)
-  std::vector<Mlp> critics;        // APRG/PRG: [state_n, u] -> outcome_n; DDPG/TD3: [state_n, goal_n, u] -> reward_n
+  std::vector<Mlp> critics;        // APRG/PRG: [state_n, u_n] -> outcome_n; DDPG/TD3: [state_n, goal_n, u_n] -> reward_n
+                                   // (u_n = action_norm.normalize(u)); APRG/PRG: an ensemble, mean used
   std::int64_t updates = 0;        // training steps behind these weights; 0 = untrained
   std::int64_t episodes = 0;       // episodes in the buffer when exported
 
