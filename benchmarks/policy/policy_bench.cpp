@@ -6,8 +6,8 @@
 //   BM_Suggest/aprg        actor + 12 post-optimisation steps (forward-mode autodiff through
 //                          the critic), default networks (64, 64), trained for 200 episodes' worth
 //   BM_Suggest/prg, /ddpg  actor only
-//   BM_UpdateBetweenStrokes/aprg, /td3   one train() call: train_steps (40) minibatch updates of
-//                          critic(s) and actor (libtorch, 1 thread) on a 200-transition buffer
+//   BM_UpdateBetweenStrokes/aprg, /td3   one train() call: train_steps (30) minibatch updates of
+//                          critic(s) (APRG: an ensemble of 3, batched) and actor (libtorch, 1 thread) on a 200-transition buffer
 //   BM_SnapshotExport      copying the networks out of libtorch for the control loop
 //   BM_OneStepSimulation   one stroke of the paper's simulation (racket bounce + return flight)
 //   BM_IncomingBall        drawing one incoming ball (aiming + prediction to the plane)
