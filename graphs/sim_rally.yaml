@@ -39,6 +39,9 @@
 #     the simulated rubber's (a calibrated racket), its flight constants the estimator's.
 #     min_hit_height = 0.14 m (default 0: off): a rising ball lower than that at the plane is met
 #     later along its flight, where it is higher (0.12 / 0.13 / 0.14 / 0.15 / 0.16 m measured).
+#     speeds = [1.2, 1.6] m/s (default [1.2]): the faster stroke reaches the target with the
+#     backspin balls that 1.2 m/s leaves short (300 s, seeds 1-4: 97.5 % returned against 93.0 %;
+#     [1.6] 96.0, [1.2, 1.4, 1.6] 97.6, [1.2, 1.5, 1.8] 95.8, [1.4, 1.8] 93.9, [1.2, 1.6, 2.0] 89.7).
 #   tool_offset (&adapter) = (0.15, 0, -0.10) m on planner, RSI client and controller (default
 #     (0.15, 0, 0)): an adapter that holds the blade centre 0.10 m below the flange axis, so the
 #     forearm stays above low balls (with the default the forearm or the racket rim meets the
@@ -78,7 +81,7 @@ nodes:
              bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}
   stroke:
     type: policy/ModelStroke
-    params: {target: [2.4, 0.0], k_d: *k_d, k_m: *k_m, gravity: *gravity, min_hit_height: 0.14}
+    params: {target: [2.4, 0.0], speeds: [1.2, 1.6], k_d: *k_d, k_m: *k_m, gravity: *gravity, min_hit_height: 0.14}
   planner:
     type: robot/MotionPlanner
     params:

@@ -16,6 +16,7 @@ nodes:
       k_m: ~
       gravity: ~
       min_hit_height: ~
+      speeds: ~
       topspin_spin_y: -160.0
       topspin_pitch_deg: 8.0
       backspin_spin_y: 0.0
