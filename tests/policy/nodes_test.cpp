@@ -147,6 +147,31 @@ TEST(LearnedStrokeNode, RefusesCorruptAndMismatchedPolicies) {
   refused(std::string(kFast) + ", mode: frozen", "needs load_path");
 }
 
+TEST(LearnedStrokeNode, AModelBaseStartsFromTheModelStroke) {
+  // base: model: the warm-up plays policy/ModelStroke's stroke plus small noise, so it lands far
+  // nearer the goal than the absolute warm-up around the safe action; bad model options are
+  // refused naming the node.
+  const std::string model = std::string(kFast) +
+                            ", base: model, box_lower: [-3, -4, -0.2], box_upper: [3, 4, 0.2], "
+                            "warmup_noise: [1, 1, 0.04], safe_action: [0, 0, 0], absolute_box_lower: [-40, -60, 0.3], "
+                            "absolute_box_upper: [40, 45, 3]";
+  const RunResult m = run_text(loop_graph(model, "balls: 30"));
+  ASSERT_TRUE(m.ok) << m.failed_node << ": " << m.error;
+  const RunResult n = run_text(loop_graph(kFast, "balls: 30"));
+  ASSERT_TRUE(n.ok) << n.error;
+  const double with_model = num(m.summary["policy"]["goal_error_warmup_mm"]);
+  const double without = num(n.summary["policy"]["goal_error_warmup_mm"]);
+  std::cout << "warm-up goal error: model base " << with_model << " mm, none " << without << " mm\n";
+  EXPECT_LT(with_model, 0.5 * without);
+  try {
+    run_text(loop_graph(model + ", model_speeds: [9.5]", "balls: 3"));
+    ADD_FAILURE() << "a racket speed of 9.5 m/s was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("node 'policy' (policy/LearnedStroke): parameter 'model_speeds'"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(LearnedStrokeNode, RefusedStrokesAreLearnedAsFailuresAndAvoided) {
   // The world refuses strokes faster than 1.3 m/s (a stand-in for the robot layer). The
   // warm-up (1.2 +- 0.3 m/s) has some refused; they enter the buffer as failures (the policy's

@@ -26,6 +26,7 @@
 #include "policy_nodes.h"
 #include "stroke_messages.h"
 #include "topspin/policy/heuristic_stroke.h"
+#include "topspin/policy/model_stroke.h"
 #include "topspin/policy/online_learner.h"
 
 namespace topspin::policy {
@@ -90,11 +91,20 @@ class LearnedStrokeNode final : public Node {
         .param(ParamSpec::real("goal_resample", d.goal_resample).range(0, 1)
                    .doc("APRG/PRG: share of actor training samples with a goal drawn from goal_region."))
         .param(ParamSpec::integer("policy_delay", d.policy_delay).min(1).max(100).doc("TD3: critic updates per actor update."))
-        .param(ParamSpec::choice("base", "none", {"none", "heuristic"})
+        .param(ParamSpec::choice("base", "none", {"none", "heuristic", "model"})
                    .doc("none: the learner's actions are absolute strokes (safe_action, box in absolute units). heuristic: "
                         "they are residuals on the heuristic stroke of Appendix B VI (topspin_spin_y ... speed below, yaw "
                         "aimed at the mean goal of the schedule): safe_action 0 = the heuristic's stroke, the warm-up is "
-                        "the heuristic plus noise, box bounds the residual and absolute_box the executed stroke."))
+                        "the heuristic plus noise, box bounds the residual and absolute_box the executed stroke. model: "
+                        "the same with policy/ModelStroke's stroke for the mean goal (model_speeds, model_k_d, model_k_m, "
+                        "model_gravity; the rubber of domain/racket_rebound.h) as the base."))
+        .param(ParamSpec::reals("model_speeds", ModelStrokeOptions{}.speeds).unit("m/s").range(0.05, 5.0)
+                   .doc("base model: racket speeds to try (policy/ModelStroke's speeds)."))
+        .param(ParamSpec::real("model_k_d", domain::BallFlightModel{}.k_d()).unit("1/m").range(0, 10)
+                   .doc("base model: drag constant of eq. 3.1 (the estimator's calibrated value)."))
+        .param(ParamSpec::real("model_k_m", domain::BallFlightModel{}.k_m()).range(0, 1).doc("base model: Magnus constant."))
+        .param(ParamSpec::real("model_gravity", domain::BallFlightModel{}.gravity()).unit("m/s^2").range(0, 20)
+                   .doc("base model: gravity."))
         .param(ParamSpec::real("topspin_spin_y", HeuristicOptions{}.topspin_spin_y).unit("rad/s").max(0)
                    .doc("base heuristic: topspin end point (w_y at the hitting plane)."))
         .param(ParamSpec::real("topspin_pitch_deg", 28.0).unit("deg").range(-80, 80).doc("base heuristic: pitch at the topspin end point."))
@@ -207,6 +217,25 @@ class LearnedStrokeNode final : public Node {
         throw std::invalid_argument(name + ": " + e.what());
       }
       ol.base_policy = [h](const StateVector& s) { return heuristic_stroke(s, h).action; };
+    } else if (p.text("base") == "model") {
+      ModelStrokeOptions m;
+      GoalVector mean = GoalVector::Zero();
+      for (const auto& g : ol.goals) mean += g;
+      m.target = mean / static_cast<double>(ol.goals.size());
+      m.speeds = p.reals("model_speeds");
+      m.flight.k_d_override = p.real("model_k_d");
+      m.flight.k_m_override = p.real("model_k_m");
+      m.flight.gravity = p.real("model_gravity");
+      ol.absolute_box.lower = action_from_degrees(p.reals("absolute_box_lower"));
+      ol.absolute_box.upper = action_from_degrees(p.reals("absolute_box_upper"));
+      try {
+        m.validate();
+        ol.absolute_box.validate();
+        if (ol.absolute_box.lower(kSpeed) < 0) throw std::invalid_argument("absolute_box: the speed bound must be >= 0");
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(name + ": " + e.what());
+      }
+      ol.base_policy = [m](const StateVector& s) { return model_stroke(s, m).action; };
     } else if (o.box.lower(kSpeed) < 0) {
       throw std::invalid_argument(name + ": box_lower: the racket speed bound must be >= 0 (base none: absolute actions)");
     }
