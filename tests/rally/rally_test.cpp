@@ -105,7 +105,7 @@ TEST(SimRally, ReturnsTopspinAndBackspinSafely) {
     ASSERT_TRUE(w.contains(key)) << key;
   for (const char* key : {"cycles", "missed_cycles", "reply_time_p99_us", "refused_setpoints"})
     ASSERT_TRUE(s["robot"].contains(key)) << key;
-  // One robot stroke every ~1.7 s; most are returns (measured on this seed: 0.92 over 40 s, 0.79 over 600 s,
+  // One robot stroke every ~1.6 s; most are returns (measured on this seed: 0.96 over 40 s, 0.97 over 600 s,
   // docs/rally.md). A broken link anywhere in the chain (no targets, a wrong frame, a racket
   // that never reaches the ball) gives 0.
   EXPECT_GE(w["strokes"].get<int>(), 18);
@@ -163,7 +163,7 @@ TEST(SimRally, TheSpinRuleMatters) {
 TEST(SimRally, TheRubberModelMatters) {
   // policy/ModelStroke with a frictionless rubber (the spin no longer changes the outgoing
   // angle in its model) returns clearly fewer balls than with the calibrated rubber (measured:
-  // 0.92 against 0.74 over 40 s; 0.83 against 0.69 over 120 s on seeds 1-2).
+  // 0.96 against 0.53 over 40 s).
   const RallyRun good = run_rally(40.0, kRsiFreePort, "rubber");
   const RallyRun bad =
       run_rally(40.0, {"nodes.robot.params.listen_port=0", "nodes.stroke.params.rubber_friction=0"}, "frictionless");
