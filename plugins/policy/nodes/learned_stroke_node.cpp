@@ -196,46 +196,41 @@ class LearnedStrokeNode final : public Node {
         ol.state_mask(i) = m[static_cast<std::size_t>(i)];
       }
     }
-    if (p.text("base") == "heuristic") {
-      HeuristicOptions h;
+    if (const std::string base = p.text("base"); base != "none") {
+      // The base stroke aims at the mean goal of the schedule; executed strokes are clamped
+      // into absolute_box.
       GoalVector mean = GoalVector::Zero();
       for (const auto& g : ol.goals) mean += g;
-      h.target = mean / static_cast<double>(ol.goals.size());
-      h.topspin_spin_y = p.real("topspin_spin_y");
-      h.topspin_pitch = deg_to_rad(p.real("topspin_pitch_deg"));
-      h.backspin_spin_y = p.real("backspin_spin_y");
-      h.backspin_pitch = deg_to_rad(p.real("backspin_pitch_deg"));
-      h.yaw_gain = p.real("yaw_gain");
-      h.speed = p.real("speed");
+      mean /= static_cast<double>(ol.goals.size());
       ol.absolute_box.lower = action_from_degrees(p.reals("absolute_box_lower"));
       ol.absolute_box.upper = action_from_degrees(p.reals("absolute_box_upper"));
       try {
-        h.validate();
+        if (base == "heuristic") {
+          HeuristicOptions h;
+          h.target = mean;
+          h.topspin_spin_y = p.real("topspin_spin_y");
+          h.topspin_pitch = deg_to_rad(p.real("topspin_pitch_deg"));
+          h.backspin_spin_y = p.real("backspin_spin_y");
+          h.backspin_pitch = deg_to_rad(p.real("backspin_pitch_deg"));
+          h.yaw_gain = p.real("yaw_gain");
+          h.speed = p.real("speed");
+          h.validate();
+          ol.base_policy = [h](const StateVector& s) { return heuristic_stroke(s, h).action; };
+        } else {
+          ModelStrokeOptions m;
+          m.target = mean;
+          m.speeds = p.reals("model_speeds");
+          m.flight.k_d_override = p.real("model_k_d");
+          m.flight.k_m_override = p.real("model_k_m");
+          m.flight.gravity = p.real("model_gravity");
+          m.validate();
+          ol.base_policy = [m](const StateVector& s) { return model_stroke(s, m).action; };
+        }
         ol.absolute_box.validate();
         if (ol.absolute_box.lower(kSpeed) < 0) throw std::invalid_argument("absolute_box: the speed bound must be >= 0");
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument(name + ": " + e.what());
       }
-      ol.base_policy = [h](const StateVector& s) { return heuristic_stroke(s, h).action; };
-    } else if (p.text("base") == "model") {
-      ModelStrokeOptions m;
-      GoalVector mean = GoalVector::Zero();
-      for (const auto& g : ol.goals) mean += g;
-      m.target = mean / static_cast<double>(ol.goals.size());
-      m.speeds = p.reals("model_speeds");
-      m.flight.k_d_override = p.real("model_k_d");
-      m.flight.k_m_override = p.real("model_k_m");
-      m.flight.gravity = p.real("model_gravity");
-      ol.absolute_box.lower = action_from_degrees(p.reals("absolute_box_lower"));
-      ol.absolute_box.upper = action_from_degrees(p.reals("absolute_box_upper"));
-      try {
-        m.validate();
-        ol.absolute_box.validate();
-        if (ol.absolute_box.lower(kSpeed) < 0) throw std::invalid_argument("absolute_box: the speed bound must be >= 0");
-      } catch (const std::invalid_argument& e) {
-        throw std::invalid_argument(name + ": " + e.what());
-      }
-      ol.base_policy = [m](const StateVector& s) { return model_stroke(s, m).action; };
     } else if (o.box.lower(kSpeed) < 0) {
       throw std::invalid_argument(name + ": box_lower: the racket speed bound must be >= 0 (base none: absolute actions)");
     }
