@@ -143,6 +143,8 @@ TEST(LearnedStrokeNode, RefusesCorruptAndMismatchedPolicies) {
           "critic has hidden layers [32, 32], expected [64, 64]");
   // Another algorithm.
   refused(std::string(kFast) + ", algorithm: td3, load_path: " + path, "trained with aprg");
+  // Another critic ensemble (the node's parameter reaches the learner).
+  refused(std::string(kFast) + ", critic_ensemble: 2, load_path: " + path, "critic ensemble has 3 members, expected 2");
   // Frozen without a file.
   refused(std::string(kFast) + ", mode: frozen", "needs load_path");
 }
@@ -267,4 +269,42 @@ TEST(StrokeMessages, OutBallsGetTheirExtrapolatedLandingOthersDoNot) {
   EXPECT_FALSE(policy::extrapolated_out(no_velocity).has_value());
   no_velocity.note = "not json";
   EXPECT_FALSE(policy::extrapolated_out(no_velocity).has_value());
+}
+
+TEST(StrokeMessages, ALaterHitMovesTheHittingPointVelocitySpinAndTime) {
+  msg::PredictedTrajectory p;
+  p.flight = 4;
+  p.hitting_time = Time::from_seconds(2.0);
+  p.hitting_point = Eigen::Vector3d(0.3, 0.1, 0.08);
+  p.hitting_velocity = Eigen::Vector3d(-4.0, 0.2, 1.5);
+  p.hitting_spin = Eigen::Vector3d(0.0, -120.0, 0.0);
+  policy::StateVector s;
+  s << p.hitting_point, p.hitting_velocity, p.hitting_spin;
+  policy::ModelStrokeOptions o;
+  o.min_hit_height = 0.14;
+  const policy::LaterHit later = policy::later_hit(s, o);
+  ASSERT_GT(later.delay, 0.0);
+  const msg::PredictedTrajectory at = policy::moved_to_later_hit(p, later);
+  EXPECT_EQ(at.flight, 4);
+  EXPECT_NEAR((at.hitting_time - p.hitting_time).to_seconds(), later.delay, 1e-9);
+  EXPECT_EQ(at.hitting_point, Eigen::Vector3d(later.state.segment<3>(0)));
+  EXPECT_EQ(at.hitting_velocity, Eigen::Vector3d(later.state.segment<3>(3)));
+  EXPECT_EQ(at.hitting_spin, Eigen::Vector3d(later.state.segment<3>(6)));
+  EXPECT_GE(at.hitting_point.z(), 0.14 - 1e-9);
+  EXPECT_LT(at.hitting_point.x(), p.hitting_point.x());  // nearer the robot
+  const msg::PredictedTrajectory same = policy::moved_to_later_hit(p, policy::later_hit(s, policy::ModelStrokeOptions{}));
+  EXPECT_EQ(same.hitting_time, p.hitting_time);
+  EXPECT_EQ(same.hitting_point, p.hitting_point);
+}
+
+TEST(LearnedStrokeNode, MeetsLowRisingBallsLaterWhenAskedTo) {
+  // min_hit_height: a rising ball lower than this at the plane is met later (policy/ModelStroke's
+  // rule); off by default. The one-step world's balls cross the plane at 0.1-0.5 m.
+  const RunResult off = run_text(loop_graph(kFast, "balls: 40"));
+  ASSERT_TRUE(off.ok) << off.error;
+  EXPECT_EQ(off.summary["policy"]["later_hits"].get<std::int64_t>(), 0);
+  const RunResult on = run_text(loop_graph(std::string(kFast) + ", min_hit_height: 0.3", "balls: 40"));
+  ASSERT_TRUE(on.ok) << on.error;
+  EXPECT_GT(on.summary["policy"]["later_hits"].get<std::int64_t>(), 0);
+  EXPECT_EQ(on.summary["policy"]["outcomes"].get<std::int64_t>(), 40);
 }

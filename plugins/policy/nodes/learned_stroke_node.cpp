@@ -8,8 +8,9 @@
 //             and training hyperparameters, the safe action box, the warm-up and exploration
 //             noise; for the closed loop: base (the heuristic stroke as the policy's origin, the
 //             learner's actions residuals on it), commit_before_hit (hold the action the robot
-//             executes), referee_goals, state_clip_sigma, state_components, extrapolate_out
-//             (docs/learning.md section 11).
+//             executes), referee_goals, state_clip_sigma, state_components, extrapolate_out,
+//             min_hit_height / max_hit_delay (policy/ModelStroke's later hit of a low rising ball,
+//             for every base) (docs/learning.md section 11).
 // A drill is "the rally graph with policy/LearnedStroke and a goal schedule": goals [2.0, 0]
 // for serve, [2.4, 0] for I-/V-play and the ball machine, [2.2, -0.3, 2.2, 0.3] for X-play.
 // Training: synchronous in virtual time (deterministic; the clock stands still meanwhile),
@@ -69,6 +70,10 @@ class LearnedStrokeNode final : public Node {
         .param(ParamSpec::path("save_path", "").doc("Where to save the policy at the end of the run (empty: not saved)."))
         .param(ParamSpec::reals("critic_hidden", {64, 64}).doc("Hidden layer widths of the critic(s)."))
         .param(ParamSpec::reals("actor_hidden", {64, 64}).doc("Hidden layer widths of the actor."))
+        .param(ParamSpec::integer("critic_ensemble", d.critic_ensemble).min(1).max(16)
+                   .doc("APRG/PRG: critics in the ensemble (their mean prediction is used)."))
+        .param(ParamSpec::boolean("normalize_actions", d.normalize_actions)
+                   .doc("The critics see the action standardised with the warm-up actions' statistics."))
         .param(ParamSpec::choice("activation", to_string(d.activation), {"tanh", "relu", "elu"}).doc("Hidden activation."))
         .param(ParamSpec::real("critic_lr", d.critic_lr).range(1e-6, 1).doc("Adam learning rate of the critic(s)."))
         .param(ParamSpec::real("actor_lr", d.actor_lr).range(1e-6, 1).doc("Adam learning rate of the actor."))
@@ -134,6 +139,12 @@ class LearnedStrokeNode final : public Node {
                         "after the hit (drag-free) instead of as a failure."))
         .param(ParamSpec::boolean("miss_is_failure", true)
                    .doc("Learn from strokes without racket contact (missed or refused by the robot layer) as failures."))
+        .param(ParamSpec::real("min_hit_height", 0.0).unit("m").range(0, 1)
+                   .doc("As policy/ModelStroke's: a rising ball lower than this above the table at the hitting plane is met "
+                        "later along its flight (by the model_k_d / model_k_m / model_gravity flight model), where it is "
+                        "this high; the learner sees the state there (0: off)."))
+        .param(ParamSpec::real("max_hit_delay", ModelStrokeOptions{}.max_hit_delay).unit("s").range(0, 0.3)
+                   .doc("At most this long after the plane crossing."))
         .param(ParamSpec::real("roll_deg", 0.0).unit("deg").range(-180, 180).doc("Racket roll (x angle) at y = 0."))
         .param(ParamSpec::real("roll_per_m_deg", 0.0).unit("deg/m").range(-360, 360).doc("Roll change per metre of hitting y."))
         .param(ParamSpec::real("ball_radius", 0.02).unit("m").range(0.0, 0.05).doc("Racket centre offset behind the ball centre."))
@@ -149,6 +160,8 @@ class LearnedStrokeNode final : public Node {
       o.critic_hidden = layers_from(p.reals("critic_hidden"), name + ": critic_hidden");
       o.actor_hidden = layers_from(p.reals("actor_hidden"), name + ": actor_hidden");
       o.activation = activation_from_string(p.text("activation"));
+      o.critic_ensemble = static_cast<int>(p.integer("critic_ensemble"));
+      o.normalize_actions = p.boolean("normalize_actions");
       o.critic_lr = p.real("critic_lr");
       o.actor_lr = p.real("actor_lr");
       o.batch_size = static_cast<int>(p.integer("batch_size"));
@@ -196,18 +209,36 @@ class LearnedStrokeNode final : public Node {
         ol.state_mask(i) = m[static_cast<std::size_t>(i)];
       }
     }
+    // The physical model of the return: the model base's stroke and the later hit.
+    ModelStrokeOptions model;
+    model.speeds = p.reals("model_speeds");
+    model.flight.k_d_override = p.real("model_k_d");
+    model.flight.k_m_override = p.real("model_k_m");
+    model.flight.gravity = p.real("model_gravity");
+    model.flight.radius = radius_;
+    model.rubber.radius = radius_;
+    model.min_hit_height = p.real("min_hit_height");
+    model.max_hit_delay = p.real("max_hit_delay");
+    {
+      GoalVector mean = GoalVector::Zero();
+      for (const auto& g : ol.goals) mean += g;
+      model.target = mean / static_cast<double>(ol.goals.size());
+    }
+    try {
+      model.validate();
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(name + ": " + e.what());
+    }
+    later_ = model;
     if (const std::string base = p.text("base"); base != "none") {
       // The base stroke aims at the mean goal of the schedule; executed strokes are clamped
       // into absolute_box.
-      GoalVector mean = GoalVector::Zero();
-      for (const auto& g : ol.goals) mean += g;
-      mean /= static_cast<double>(ol.goals.size());
       ol.absolute_box.lower = action_from_degrees(p.reals("absolute_box_lower"));
       ol.absolute_box.upper = action_from_degrees(p.reals("absolute_box_upper"));
       try {
         if (base == "heuristic") {
           HeuristicOptions h;
-          h.target = mean;
+          h.target = model.target;
           h.topspin_spin_y = p.real("topspin_spin_y");
           h.topspin_pitch = deg_to_rad(p.real("topspin_pitch_deg"));
           h.backspin_spin_y = p.real("backspin_spin_y");
@@ -217,14 +248,7 @@ class LearnedStrokeNode final : public Node {
           h.validate();
           ol.base_policy = [h](const StateVector& s) { return heuristic_stroke(s, h).action; };
         } else {
-          ModelStrokeOptions m;
-          m.target = mean;
-          m.speeds = p.reals("model_speeds");
-          m.flight.k_d_override = p.real("model_k_d");
-          m.flight.k_m_override = p.real("model_k_m");
-          m.flight.gravity = p.real("model_gravity");
-          m.validate();
-          ol.base_policy = [m](const StateVector& s) { return model_stroke(s, m).action; };
+          ol.base_policy = [model](const StateVector& s) { return model_stroke(s, model).action; };
         }
         ol.absolute_box.validate();
         if (ol.absolute_box.lower(kSpeed) < 0) throw std::invalid_argument("absolute_box: the speed bound must be >= 0");
@@ -269,6 +293,7 @@ class LearnedStrokeNode final : public Node {
     ctx.report("outcomes", s.outcomes);
     ctx.report("failures", s.failures);
     ctx.report("outs_extrapolated", extrapolated_);
+    ctx.report("later_hits", later_hits_);
     ctx.report("unknown_outcomes", s.unknown_outcomes);
     ctx.report("dropped_transitions", s.dropped);
     ctx.report("train_rounds", s.train_calls);
@@ -302,11 +327,15 @@ class LearnedStrokeNode final : public Node {
  private:
   void on_prediction(NodeContext& ctx, const msg::PredictedTrajectory& pred, Time stamp) {
     std::string why;
-    const auto state = state_from_prediction(pred, &why);
-    if (!state) {
+    const auto plane_state = state_from_prediction(pred, &why);
+    if (!plane_state) {
       ctx.publish(kTarget, stamp, invalid_stroke_target(pred, why));
       return;
     }
+    const LaterHit later = later_hit(*plane_state, later_);
+    const msg::PredictedTrajectory at = moved_to_later_hit(pred, later);
+    if (later.delay > 0) ++later_hits_;
+    const StateVector* state = &later.state;
     std::int64_t flight = pred.flight;
     if (flight < 0) {
       // Without a flight id, a new stroke starts when the hitting time moves by more than 0.2 s.
@@ -318,16 +347,16 @@ class LearnedStrokeNode final : public Node {
       flight = synthetic_flight_;
     }
     const auto t0 = std::chrono::steady_clock::now();
-    const bool hold = commit_ > 0 && (pred.hitting_time - stamp).to_seconds() < commit_;
+    const bool hold = commit_ > 0 && (at.hitting_time - stamp).to_seconds() < commit_;
     const Suggestion s = online_->suggest(flight, *state, hold);
     suggest_us_.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
     if (suggest_us_.size() > 100000) suggest_us_.erase(suggest_us_.begin(), suggest_us_.begin() + 50000);
     const ActionVector a = s.action;  // clamped by the online learner (box, or absolute_box with a base)
-    goals_[flight] = FlightInfo{s.goal, pred.hitting_point.head<2>(), s.warmup};
+    goals_[flight] = FlightInfo{s.goal, at.hitting_point.head<2>(), s.warmup};
     char note[160];
     std::snprintf(note, sizeof(note), "%s: %s, goal (%.2f, %.2f)", s.warmup ? "warm-up" : "policy", format_action(a).c_str(),
                   s.goal.x(), s.goal.y());
-    ctx.publish(kTarget, stamp, make_stroke_target(pred, a, roll_.at(pred.hitting_point.y()), radius_, note));
+    ctx.publish(kTarget, stamp, make_stroke_target(at, a, roll_.at(at.hitting_point.y()), radius_, note));
   }
 
   void on_outcome(NodeContext& ctx, const msg::StrokeOutcome& o) {
@@ -367,7 +396,8 @@ class LearnedStrokeNode final : public Node {
   bool extrapolate_out_ = true;
   bool referee_goals_ = false;
   double commit_ = 0.0;
-  std::int64_t extrapolated_ = 0;
+  std::int64_t extrapolated_ = 0, later_hits_ = 0;
+  ModelStrokeOptions later_;  // the flight model and the min_hit_height rule of the later hit
   std::string save_path_, mode_text_;
   struct FlightInfo {
     GoalVector goal;

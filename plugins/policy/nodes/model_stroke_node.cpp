@@ -106,14 +106,8 @@ class ModelStrokeNode final : public Node {
         return;
       }
       const LaterHit later = later_hit(*state, o_);
-      msg::PredictedTrajectory at = pred;
-      if (later.delay > 0) {
-        at.hitting_point = later.state.segment<3>(0);
-        at.hitting_velocity = later.state.segment<3>(3);
-        at.hitting_spin = later.state.segment<3>(6);
-        at.hitting_time = pred.hitting_time + Duration::seconds(later.delay);
-        ++later_hits_;
-      }
+      const msg::PredictedTrajectory at = moved_to_later_hit(pred, later);
+      if (later.delay > 0) ++later_hits_;
       const ModelStrokeResult m = model_stroke(later.state, o_);
       char note[160];
       if (m.ok) {

@@ -13,6 +13,7 @@
 #include <topspin/reflect.h>
 
 #include "topspin/policy/environment.h"
+#include "topspin/policy/model_stroke.h"
 #include "topspin/policy/stroke_action.h"
 
 namespace topspin::policy {
@@ -33,6 +34,19 @@ inline std::optional<StateVector> state_from_prediction(const msg::PredictedTraj
 }
 
 // A stroke target for `action` at the prediction's hitting point and time.
+// The prediction with its hitting point, velocity, spin and time moved to a later hit
+// (model_stroke.h, later_hit); unchanged for a delay of 0.
+inline msg::PredictedTrajectory moved_to_later_hit(const msg::PredictedTrajectory& p, const LaterHit& later) {
+  msg::PredictedTrajectory at = p;
+  if (later.delay > 0) {
+    at.hitting_point = later.state.segment<3>(0);
+    at.hitting_velocity = later.state.segment<3>(3);
+    at.hitting_spin = later.state.segment<3>(6);
+    at.hitting_time = p.hitting_time + Duration::seconds(later.delay);
+  }
+  return at;
+}
+
 inline msg::StrokeTarget make_stroke_target(const msg::PredictedTrajectory& p, const ActionVector& action, double roll,
                                             double ball_radius, std::string note) {
   msg::StrokeTarget t;
