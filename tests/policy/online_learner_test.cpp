@@ -158,24 +158,37 @@ TEST(OnlineLearner, BackgroundSuggestionsNeverWaitForTraining) {
 
 // The closed-loop drills' bookkeeping (issue 7, docs/learning.md "Drills"): the stroke learned
 // from is the one the robot executed. Once a flight's action is held (the planner refuses late
-// changes), refinements only update the state; the transition stores the final state with the
-// held action (as a residual on the base policy), not an action computed from a later
-// prediction that was never executed.
+// changes), later refinements do not change it; the transition stores the held action with the
+// state it was computed from (as a residual on that state's base stroke), not a later state:
+// with the base policy of a refined state the stored residual is not the executed one (here the
+// refined spin moves the base pitch by 0.2 rad: the residual would be clipped at the box).
+// A learner of residuals on a base policy whose pitch follows the spin w_y (the heuristic's kind
+// of rule), and two predictions of one flight whose spin estimates differ.
+struct ResidualLearner {
+  LearnerOptions lo = [] {
+    LearnerOptions o = small();
+    o.safe_action = ActionVector::Zero();  // residual units: the base policy's stroke
+    o.box.lower = ActionVector(-0.3, -0.3, -0.5);
+    o.box.upper = ActionVector(0.3, 0.3, 0.5);
+    return o;
+  }();
+  OnlineLearnerOptions ol = [] {
+    OnlineLearnerOptions o;
+    o.goals = {GoalVector(2.0, 0.0)};
+    o.base_policy = [](const StateVector& s) { return ActionVector(0.0, 0.002 * s(7), 1.2); };
+    return o;
+  }();
+  StateVector early = (StateVector() << 0.3, 0.0, 0.25, -4.0, 0.0, 1.0, 0.0, -150.0, 0.0).finished();
+  StateVector late = (StateVector() << 0.3, 0.0, 0.25, -4.0, 0.0, 1.0, 0.0, -50.0, 0.0).finished();
+};
+
 TEST(OnlineLearner, HeldActionIsTheOneLearnedAsResidualOnTheBasePolicy) {
   set_torch_threads(1);
-  LearnerOptions lo = small();
-  lo.safe_action = ActionVector::Zero();  // residual units: the base policy's stroke
-  lo.box.lower = ActionVector(-0.3, -0.3, -0.5);
-  lo.box.upper = ActionVector(0.3, 0.3, 0.5);
-  OnlineLearnerOptions ol;
-  ol.goals = {GoalVector(2.0, 0.0)};
-  // A base policy whose pitch follows the spin w_y (the heuristic's kind of rule).
-  ol.base_policy = [](const StateVector& s) { return ActionVector(0.0, 0.002 * s(7), 1.2); };
+  const ResidualLearner f;
+  const LearnerOptions& lo = f.lo;
+  const OnlineLearnerOptions& ol = f.ol;
   OnlineLearner on(std::make_unique<Learner>(lo), ol);
-  StateVector early, late;
-  early << 0.3, 0.0, 0.25, -4.0, 0.0, 1.0, 0.0, -150.0, 0.0;
-  late = early;
-  late(7) = -50.0;  // the refined spin estimate differs
+  const StateVector &early = f.early, &late = f.late;
   const Suggestion first = on.suggest(7, early);
   // Warm-up: base policy + the flight's noise, inside the residual box.
   const ActionVector residual = first.action - ol.base_policy(early);
@@ -191,11 +204,30 @@ TEST(OnlineLearner, HeldActionIsTheOneLearnedAsResidualOnTheBasePolicy) {
   const auto& a = arch.reals("buffer/action").reals;
   const auto& s = arch.reals("buffer/state").reals;
   ASSERT_EQ(a.size(), 3u);
-  // Learned: the final state and the executed action, as a residual on base(final state).
-  EXPECT_DOUBLE_EQ(s[7], -50.0);
+  // Learned: the state the held action was computed from, and that action as a residual on its
+  // base stroke: exactly the flight's warm-up noise.
+  EXPECT_DOUBLE_EQ(s[7], -150.0);
   const ActionVector stored(a[0], a[1], a[2]);
-  const ActionVector expected = lo.box.clamp(committed.action - ol.base_policy(late));
-  EXPECT_NEAR((stored - expected).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((stored - residual).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((stored - (committed.action - ol.base_policy(early))).norm(), 0.0, 1e-12);
+}
+
+// Without a hold every refinement recomputes the action, and the transition is the last one.
+TEST(OnlineLearner, UnheldActionIsLearnedWithTheLastState) {
+  set_torch_threads(1);
+  const ResidualLearner f;
+  OnlineLearner on(std::make_unique<Learner>(f.lo), f.ol);
+  const StateVector &early = f.early, &late = f.late;
+  const auto& ol = f.ol;
+  const Suggestion first = on.suggest(8, early);
+  const Suggestion last = on.suggest(8, late);
+  ASSERT_TRUE(on.report(8, landed_at(2.1, 0.05)));
+  const auto arch = on.learner().to_archive();
+  EXPECT_DOUBLE_EQ(arch.reals("buffer/state").reals[7], -50.0);
+  const auto& a = arch.reals("buffer/action").reals;
+  const ActionVector stored(a[0], a[1], a[2]);
+  EXPECT_NEAR((stored - (last.action - ol.base_policy(late))).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((stored - (first.action - ol.base_policy(early))).norm(), 0.0, 1e-12);  // the same noise
 }
 
 TEST(OnlineLearner, RefereeGoalsAdvanceThePerOutcomeScheduleAndAreStored) {

@@ -94,6 +94,7 @@ Suggestion OnlineLearner::suggest(std::int64_t flight, const StateVector& state,
       p.action = absolute_from(state, current_->suggest(seen, p.goal, p.noise));
     }
     p.has_action = true;
+    p.decision_state = state;
   }
   out.action = p.action;
   out.goal = p.goal;
@@ -127,9 +128,11 @@ bool OnlineLearner::report(std::int64_t flight, const StrokeResult& result, cons
     return true;
   }
   Transition t;
-  t.state = masked(p.state);
   t.goal = goal && goal->allFinite() ? *goal : p.goal;
-  t.action = t.state.allFinite() ? learner_from(p.state, p.action) : p.action;
+  // The state the executed action was computed from (a held action's, not a later refinement's).
+  const StateVector& decided = p.has_action && p.decision_state.allFinite() ? p.decision_state : p.state;
+  t.state = masked(decided);
+  t.action = t.state.allFinite() ? learner_from(decided, p.action) : p.action;
   t.failed = !result.landed() || !result.outcome.allFinite();
   t.outcome = t.failed ? failure_outcome(p.state) : result.outcome;
   if (!t.state.allFinite()) {

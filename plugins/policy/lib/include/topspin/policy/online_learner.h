@@ -15,9 +15,14 @@
 //                            (the robot already executes it: the action stays, only the state
 //                            is refined). The action is always clamped into the box (with a
 //                            base policy: base + residual, clamped into absolute_box).
-//   report(flight, result)   the flight's last (state, goal, action) and the result become a
+//   report(flight, result)   the flight's (state, goal, action) and the result become a
 //                            transition (a failed result: missed or refused by the robot layer
-//                            is stored as a failure, see learner.h); then training.
+//                            is stored as a failure, see learner.h); then training. The state is
+//                            the one the executed action was computed from: the last one, or,
+//                            once the action is held, the one of the last suggestion before the
+//                            hold (the policy is trained on what it decides from; with the base
+//                            policy of a later, refined state the stored residual would not be
+//                            the executed one: drills, docs/learning.md section 11).
 // Modes:
 //   kSynchronous  report() adds the transition and trains (train_steps updates) before it
 //                 returns, and the next suggestion uses the new networks. Deterministic: the
@@ -66,7 +71,7 @@ struct OnlineLearnerOptions {
   // Base policy (optional; e.g. the heuristic stroke): when set, the learner's actions are
   // residuals on it: executed action = absolute_box.clamp(base_policy(state) + residual), the
   // learner's box, safe action and noise are in residual units (safe action 0 = the base
-  // policy's stroke), and a transition stores residual = executed - base_policy(final state)
+  // policy's stroke), and a transition stores residual = executed - base_policy(its state)
   // (so the critic sees (state, executed action) reparametrised, one-to-one for a given state).
   // The base must not depend on the goal (the APRG critic does not see it). Default none.
   std::function<ActionVector(const StateVector&)> base_policy;
@@ -119,8 +124,8 @@ class OnlineLearner {
   OnlineLearner& operator=(const OnlineLearner&) = delete;
 
   // hold_action: keep the flight's action as it is (committed: the robot is already executing
-  // it) and only update the state the outcome will be learned with. The first suggestion of a
-  // flight always computes an action.
+  // it); the transition keeps the state that action was computed from. The first suggestion of
+  // a flight always computes an action.
   Suggestion suggest(std::int64_t flight, const StateVector& state, bool hold_action = false);
   // False when no suggestion was made for `flight` (the outcome is counted and ignored).
   // goal: the goal the outcome was scored against (the referee's), stored instead of the
@@ -144,6 +149,7 @@ class OnlineLearner {
     GoalVector goal;
     ActionVector action;   // executed (absolute) action
     ActionVector noise;
+    StateVector decision_state = StateVector::Zero();  // the state `action` was computed from
     bool warmup = false;
     bool has_action = false;
   };
