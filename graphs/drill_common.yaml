@@ -1,0 +1,28 @@
+# The drills' shared graph (issue 7 item 5, dissertation Appendix C): the closed-loop simulator
+# (graphs/sim_rally.yaml: observation model, EKF + spin, predictor, motion planner, RSI, KR C4
+# simulator, racket contact) with the stroke learned online by policy/LearnedStroke (APRG) from
+# the referee's outcomes; 200 robot strokes, then the run stops. Each graphs/drill_<name>.yaml
+# extends this file with its world (who plays which balls), its goals and its outcomes file; run
+# those, not this one (it plays I-play's world and writes no outcomes).
+extends: sim_rally_heuristic.yaml
+settings:
+  duration: ~
+nodes:
+  world:
+    params: {strokes: 200}
+  stroke:
+    type: policy/LearnedStroke
+    # Starts from policy/ModelStroke's stroke for the mean goal (the main job's: the face angles
+    # that land the return on the goal by the racket rebound + flight model, 1.2 or 1.6 m/s; the
+    # flight constants are the estimator's) and learns a residual on it, within +-3 deg yaw,
+    # +-4 deg pitch, +-0.2 m/s. A rising ball lower than 0.14 m at the hitting plane is met later,
+    # where it is that high (as the main job's). The action is held from 0.25 s before the hit and
+    # learned with the state it was computed from (what the robot executes is what is learned);
+    # goals follow the referee's; docs/learning.md, "Drills".
+    params: {target: ~, referee_goals: true, base: model, safe_action: [0, 0, 0],
+             model_speeds: [1.2, 1.6], model_k_d: 0.131837, model_k_m: 0.00259503, model_gravity: 9.56353,
+             min_hit_height: 0.14,
+             box_lower: [-3, -4, -0.2], box_upper: [3, 4, 0.2], warmup_noise: [1, 1, 0.04],
+             absolute_box_lower: [-40, -50, 0.4], absolute_box_upper: [40, 35, 2.5],
+             critic_hidden: [32, 32], train_steps: 20, height_weight: 0,
+             commit_before_hit: 0.25, state_clip_sigma: 3}
