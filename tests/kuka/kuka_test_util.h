@@ -204,6 +204,9 @@ inline bool ran_cycles(const RsiClient& client, const KrC4Simulator& sim, std::u
       if (std::string why_; report_.late_replies > 0 &&                                                         \
                             ::topspin::kuka::test::host_stalled((client).stats(), report_.late_replies, &why_)) \
         GTEST_SKIP() << why_;                                                                                   \
-      FAIL() << "only " << (client).state().cycle << " of " << (cycles) << " cycles: " << report_.error;       \
+      FAIL() << "only " << (client).state().cycle << " of " << (cycles) << " cycles: " << report_.error        \
+             << " (late replies " << report_.late_replies << ", client: host stalls " << (client).stats().host_stalls \
+             << ", held cycles " << (client).stats().held_cycles << ", max wake-up "                                 \
+             << (client).stats().max_wakeup_latency_us << " us)";                                                    \
     }                                                                                                           \
   } while (0)
