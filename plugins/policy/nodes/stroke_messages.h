@@ -33,7 +33,6 @@ inline std::optional<StateVector> state_from_prediction(const msg::PredictedTraj
   return s;
 }
 
-// A stroke target for `action` at the prediction's hitting point and time.
 // The prediction with its hitting point, velocity, spin and time moved to a later hit
 // (model_stroke.h, later_hit); unchanged for a delay of 0.
 inline msg::PredictedTrajectory moved_to_later_hit(const msg::PredictedTrajectory& p, const LaterHit& later) {
@@ -47,6 +46,7 @@ inline msg::PredictedTrajectory moved_to_later_hit(const msg::PredictedTrajector
   return at;
 }
 
+// A stroke target for `action` at the prediction's hitting point and time.
 inline msg::StrokeTarget make_stroke_target(const msg::PredictedTrajectory& p, const ActionVector& action, double roll,
                                             double ball_radius, std::string note) {
   msg::StrokeTarget t;
