@@ -62,39 +62,22 @@ class HeuristicStrokeNode final : public Node {
     o_.roll.per_metre = deg_to_rad(p.real("roll_per_m_deg"));
     o_.speed = p.real("speed");
     radius_ = p.real("ball_radius");
-    try {
-      o_.validate();
-    } catch (const std::exception& e) {
-      throw std::invalid_argument(ctx.name() + ": " + e.what());
-    }
-    ctx.on(kOutcome, [this](const msg::StrokeOutcome&, Time) { ++outcomes_; });
-    ctx.on(kTrajectory, [this, &ctx](const msg::PredictedTrajectory& pred, Time stamp) {
-      std::string why;
-      const auto state = state_from_prediction(pred, &why);
-      if (!state) {
-        ++invalid_;
-        ctx.publish(kTarget, stamp, invalid_stroke_target(pred, why));
-        return;
-      }
-      const HeuristicStrokeResult h = heuristic_stroke(*state, o_);
+    validate_for_node(o_, ctx);
+    auto stroke = [this](const msg::PredictedTrajectory& pred, const StateVector& state) {
+      const HeuristicStrokeResult h = heuristic_stroke(state, o_);
       char note[96];
-      std::snprintf(note, sizeof(note), "heuristic: w_y %.1f rad/s -> pitch %.1f deg", (*state)(7),
-                    rad_to_deg(h.action(kPitch)));
-      ctx.publish(kTarget, stamp, make_stroke_target(pred, h.action, h.roll, radius_, note));
-      ++targets_;
-    });
+      std::snprintf(note, sizeof(note), "heuristic: w_y %.1f rad/s -> pitch %.1f deg", state(7), rad_to_deg(h.action(kPitch)));
+      return make_stroke_target(pred, h.action, h.roll, radius_, note);
+    };
+    publish_stroke_per_prediction(ctx, kTrajectory, kOutcome, kTarget, counters_, stroke);
   }
 
-  void stop(NodeContext& ctx) override {
-    ctx.report("targets", targets_);
-    ctx.report("invalid", invalid_);
-    ctx.report("outcomes_ignored", outcomes_);
-  }
+  void stop(NodeContext& ctx) override { counters_.report(ctx); }
 
  private:
   HeuristicOptions o_;
   double radius_ = 0.02;
-  std::int64_t targets_ = 0, invalid_ = 0, outcomes_ = 0;
+  StrokeCounters counters_;
 };
 
 }  // namespace

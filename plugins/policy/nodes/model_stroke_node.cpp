@@ -91,21 +91,9 @@ class ModelStrokeNode final : public Node {
     o_.min_hit_height = p.real("min_hit_height");
     o_.max_hit_delay = p.real("max_hit_delay");
     radius_ = p.real("ball_radius");
-    try {
-      o_.validate();
-    } catch (const std::exception& e) {
-      throw std::invalid_argument(ctx.name() + ": " + e.what());
-    }
-    ctx.on(kOutcome, [this](const msg::StrokeOutcome&, Time) { ++outcomes_; });
-    ctx.on(kTrajectory, [this, &ctx](const msg::PredictedTrajectory& pred, Time stamp) {
-      std::string why;
-      const auto state = state_from_prediction(pred, &why);
-      if (!state) {
-        ++invalid_;
-        ctx.publish(kTarget, stamp, invalid_stroke_target(pred, why));
-        return;
-      }
-      const LaterHit later = later_hit(*state, o_);
+    validate_for_node(o_, ctx);
+    auto stroke = [this](const msg::PredictedTrajectory& pred, const StateVector& state) {
+      const LaterHit later = later_hit(state, o_);
       const msg::PredictedTrajectory at = moved_to_later_hit(pred, later);
       if (later.delay > 0) ++later_hits_;
       const ModelStrokeResult m = model_stroke(later.state, o_);
@@ -122,26 +110,25 @@ class ModelStrokeNode final : public Node {
         std::snprintf(note, sizeof(note), "model: %s; vertical face", m.reason.c_str());
         ++unsolved_;
       }
-      ctx.publish(kTarget, stamp, make_stroke_target(at, m.action, m.roll, radius_, note));
-      ++targets_;
-    });
+      return make_stroke_target(at, m.action, m.roll, radius_, note);
+    };
+    publish_stroke_per_prediction(ctx, kTrajectory, kOutcome, kTarget, counters_, stroke);
   }
 
   void stop(NodeContext& ctx) override {
-    ctx.report("targets", targets_);
-    ctx.report("invalid", invalid_);
+    counters_.report(ctx);
     ctx.report("solved", solved_);
     ctx.report("unsolved", unsolved_);
     ctx.report("model_landing_error_mean_mm", solved_ ? 1000 * error_sum_ / static_cast<double>(solved_) : 0.0);
     ctx.report("later_hits", later_hits_);
-    ctx.report("outcomes_ignored", outcomes_);
   }
 
  private:
   ModelStrokeOptions o_;
   double radius_ = 0.02;
   double error_sum_ = 0;
-  std::int64_t targets_ = 0, invalid_ = 0, outcomes_ = 0, solved_ = 0, unsolved_ = 0, later_hits_ = 0;
+  StrokeCounters counters_;
+  std::int64_t solved_ = 0, unsolved_ = 0, later_hits_ = 0;
 };
 
 }  // namespace
