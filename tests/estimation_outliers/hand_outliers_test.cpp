@@ -27,6 +27,18 @@ using estimation::OutlierFilter;
 
 constexpr double kRate = 150.0;
 
+// Every observation through `f`, then its flush: what the filter released, in order.
+std::vector<Observation> released_by(estimation::OutlierFilter& f, const std::vector<Observation>& obs) {
+  std::vector<Observation> released;
+  for (const auto& o : obs) {
+    const auto r = f.add(o);
+    released.insert(released.end(), r.begin(), r.end());
+  }
+  const auto r = f.flush();
+  released.insert(released.end(), r.begin(), r.end());
+  return released;
+}
+
 struct Frame {
   Observation obs;
   bool hand = false;      // a false detection on the player's hand/racket
@@ -210,13 +222,7 @@ TEST(OutlierFilterHandOutliers, AHandWhereTheOldBallWouldBeIsNotTakenForTheOldFl
   ASSERT_GT((out_obs[1].position - back.samples[1].state.position).norm(), 0.05);  // far from the ball
   obs.insert(obs.end(), out_obs.begin(), out_obs.end());
   OutlierFilter f;
-  std::vector<Observation> released;
-  for (const auto& o : obs) {
-    const auto r = f.add(o);
-    released.insert(released.end(), r.begin(), r.end());
-  }
-  const auto r = f.flush();
-  released.insert(released.end(), r.begin(), r.end());
+  const std::vector<Observation> released = released_by(f, obs);
   EXPECT_EQ(f.rejected_count(), 1);
   ASSERT_EQ(f.rejected().size(), 1u);
   EXPECT_EQ(f.rejected()[0].t, hand_t);
@@ -244,13 +250,7 @@ TEST(OutlierFilterHandOutliers, StartUpRejectsTheHandBeforeTheServersBounce) {
   obs[2].position += Eigen::Vector3d(0.09, -0.06, 0.0);
   obs[5].position += Eigen::Vector3d(0.15, 0.0, 0.07);
   OutlierFilter f;
-  std::vector<Observation> released;
-  for (const auto& o : obs) {
-    const auto r = f.add(o);
-    released.insert(released.end(), r.begin(), r.end());
-  }
-  const auto r = f.flush();
-  released.insert(released.end(), r.begin(), r.end());
+  const std::vector<Observation> released = released_by(f, obs);
   for (std::size_t h : hands) {
     EXPECT_TRUE(std::none_of(released.begin(), released.end(), [&](const Observation& o) { return o.t == obs[h].t; }))
         << "hand frame " << h << " released";

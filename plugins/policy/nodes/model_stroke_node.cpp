@@ -23,10 +23,9 @@ namespace {
 
 class ModelStrokeNode final : public Node {
  public:
-  static constexpr Input<msg::PredictedTrajectory> kTrajectory{"trajectory", "Predicted flight to the hitting plane."};
-  static constexpr Input<msg::StrokeOutcome> kOutcome{
-      "outcome", "Ignored (for interchangeability with policy/LearnedStroke): the referee's verdicts.", true};
-  static constexpr Output<msg::StrokeTarget> kTarget{"target", "Racket pose and velocity at hitting time."};
+  static constexpr const auto& kTrajectory = kRuleStrokeTrajectory;
+  static constexpr const auto& kOutcome = kRuleStrokeOutcome;
+  static constexpr const auto& kTarget = kRuleStrokeTarget;
 
   static NodeSpec spec() {
     const ModelStrokeOptions d;

@@ -10,6 +10,12 @@
 
 namespace topspin::policy {
 
+// The ports of the rule-based stroke nodes (policy/HeuristicStroke, policy/ModelStroke).
+inline constexpr Input<msg::PredictedTrajectory> kRuleStrokeTrajectory{"trajectory", "Predicted flight to the hitting plane."};
+inline constexpr Input<msg::StrokeOutcome> kRuleStrokeOutcome{
+    "outcome", "Ignored (for interchangeability with policy/LearnedStroke): the referee's verdicts.", true};
+inline constexpr Output<msg::StrokeTarget> kRuleStrokeTarget{"target", "Racket pose and velocity at hitting time."};
+
 // The wiring the rule-based stroke nodes share (policy/HeuristicStroke, policy/ModelStroke): the
 // outcome input is only counted (it is there so that the nodes swap with policy/LearnedStroke by
 // one YAML line), and each prediction gets `stroke(prediction, state)`'s target, or an invalid
