@@ -220,4 +220,35 @@ TEST(SimRally, CamerasGraphValidates) {
   EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 0) << se.str();
 }
 
+// The drills (issue 7 item 5): every graphs/drill_*.yaml (and the graphs/drill_common.yaml they
+// extend) validates, and a short serve drill plays its strokes with the learned stroke, meets low
+// rising balls later (min_hit_height 0.14 m) and stops at the stroke count, safely.
+TEST(SimRally, DrillGraphsValidateAndAShortServeDrillPlays) {
+  int graphs = 0;
+  for (const auto& e : fs::directory_iterator(std::string(TOPSPIN_SOURCE_DIR) + "/graphs")) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("drill_", 0) != 0 || e.path().extension() != ".yaml") continue;
+    ++graphs;
+    const std::string err = (private_dir() / ("validate_" + name + ".txt")).string();
+    const int rc = std::system((std::string(TOPSPIN_BINARY_DIR) + "/bin/topspin validate '" + e.path().string() +
+                                "' > /dev/null 2> '" + err + "'")
+                                   .c_str());
+    std::stringstream se;
+    se << std::ifstream(err).rdbuf();
+    EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 0) << name << ": " << se.str();
+  }
+  EXPECT_EQ(graphs, 7);  // six drills and their common graph
+  const RallyRun r = run_rally(120.0, {"nodes.world.params.strokes=8", "nodes.robot.params.listen_port=0"}, "drill_serve",
+                               std::string(TOPSPIN_SOURCE_DIR) + "/graphs/drill_serve.yaml");
+  ASSERT_EQ(r.status, 0) << r.err;
+  print("serve drill, 8 strokes", r.summary);
+  EXPECT_EQ(r.summary["world"]["strokes"].get<int>(), 8);
+  EXPECT_EQ(r.summary["stroke"]["outcomes"].get<int>(), 8) << r.summary["stroke"].dump();
+  EXPECT_EQ(r.summary["stroke"]["mode"], "synchronous");
+  EXPECT_GT(r.summary["stroke"]["later_hits"].get<int>(), 0);
+  EXPECT_EQ(r.summary["robot"]["missed_cycles"], 0);
+  EXPECT_EQ(r.summary["robot"]["refused_setpoints"], 0);
+  expect_safe(r.summary);
+}
+
 }  // namespace
