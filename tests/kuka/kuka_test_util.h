@@ -201,6 +201,11 @@ inline bool ran_cycles(const RsiClient& client, const KrC4Simulator& sim, std::u
   do {                                                                                                          \
     if (!::topspin::kuka::test::ran_cycles((client), (sim), (cycles))) {                                        \
       const auto report_ = (sim).report();                                                                      \
+      /* The client counts a stall when its delayed thread finally runs, which can be after the */            \
+      /* controller has already stopped on the late reply: give it that moment (bounded). */                  \
+      if (report_.late_replies > 0)                                                                             \
+        ::topspin::kuka::test::wait_until(                                                                      \
+            [&] { return (client).stats().host_stalls >= report_.late_replies; }, 0.5);                        \
       if (std::string why_; report_.late_replies > 0 &&                                                         \
                             ::topspin::kuka::test::host_stalled((client).stats(), report_.late_replies, &why_)) \
         GTEST_SKIP() << why_;                                                                                   \
