@@ -224,11 +224,7 @@ class LearnedStrokeNode final : public Node {
       for (const auto& g : ol.goals) mean += g;
       model.target = mean / static_cast<double>(ol.goals.size());
     }
-    try {
-      model.validate();
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(name + ": " + e.what());
-    }
+    validate_for_node(model, ctx);
     later_ = model;
     if (const std::string base = p.text("base"); base != "none") {
       // The base stroke aims at the mean goal of the schedule; executed strokes are clamped
@@ -335,7 +331,7 @@ class LearnedStrokeNode final : public Node {
     const LaterHit later = later_hit(*plane_state, later_);
     const msg::PredictedTrajectory at = moved_to_later_hit(pred, later);
     if (later.delay > 0) ++later_hits_;
-    const StateVector* state = &later.state;
+    const StateVector& state = later.state;
     std::int64_t flight = pred.flight;
     if (flight < 0) {
       // Without a flight id, a new stroke starts when the hitting time moves by more than 0.2 s.
@@ -348,7 +344,7 @@ class LearnedStrokeNode final : public Node {
     }
     const auto t0 = std::chrono::steady_clock::now();
     const bool hold = commit_ > 0 && (at.hitting_time - stamp).to_seconds() < commit_;
-    const Suggestion s = online_->suggest(flight, *state, hold);
+    const Suggestion s = online_->suggest(flight, state, hold);
     suggest_us_.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
     if (suggest_us_.size() > 100000) suggest_us_.erase(suggest_us_.begin(), suggest_us_.begin() + 50000);
     const ActionVector a = s.action;  // clamped by the online learner (box, or absolute_box with a base)
