@@ -13,17 +13,6 @@ namespace {
 using estimation::OutlierFilter;
 using estimation::OutlierFilterOptions;
 
-std::vector<Observation> run(OutlierFilter& f, const std::vector<Observation>& obs) {
-  std::vector<Observation> out;
-  for (const auto& o : obs) {
-    const auto r = f.add(o);
-    out.insert(out.end(), r.begin(), r.end());
-  }
-  const auto r = f.flush();
-  out.insert(out.end(), r.begin(), r.end());
-  return out;
-}
-
 std::vector<Observation> flight_with_bounce(std::uint64_t seed, double noise = 0.002) {
   const domain::BallFlightModel m;
   const TruthFlight truth = simulate_truth(m, launch({-5.0, 0.2, 2.0}, {0, 0, 0}), 0.7);
@@ -42,7 +31,7 @@ TEST(OutlierFilter, CleanFlightThroughTheBounceLosesNothing) {
   for (int s = 0; s < 20; ++s) {
     const auto obs = flight_with_bounce(40 + static_cast<std::uint64_t>(s), 0.003);
     OutlierFilter f;
-    const auto out = run(f, obs);
+    const auto out = released_by(f, obs);
     rejected += f.rejected_count();
     total += static_cast<int>(obs.size());
     EXPECT_EQ(out.size() + static_cast<std::size_t>(f.rejected_count()), obs.size());
@@ -84,7 +73,7 @@ TEST(OutlierFilter, RemovesAMidFlightOutlier) {
   const std::size_t k = 30;
   obs[k].position.y() += 0.15;
   OutlierFilter f;
-  const auto out = run(f, obs);
+  const auto out = released_by(f, obs);
   EXPECT_EQ(f.rejected_count(), 1);
   ASSERT_EQ(f.rejected().size(), 1u);
   EXPECT_EQ(f.rejected()[0].t, obs[k].t);
@@ -104,7 +93,7 @@ TEST(OutlierFilter, ConfirmsANewTrajectoryPieceAfterAReversal) {
   const auto back = observe(out_flight, 0.002, 10);
   obs.insert(obs.end(), back.begin(), back.end());
   OutlierFilter f;
-  const auto out = run(f, obs);
+  const auto out = released_by(f, obs);
   EXPECT_EQ(f.rejected_count(), 0);
   EXPECT_TRUE(same_times(out, obs));
 }

@@ -113,6 +113,20 @@ inline std::vector<Observation> observe(const TruthFlight& truth, double noise_s
   return observe(truth, noise_stddev, seed, [](const TruthSample&) { return true; });
 }
 
+// Every observation through an observation filter (estimation::OutlierFilter: add() and flush()
+// each return the observations released), then its flush: what it released, in order.
+template <typename Filter>
+std::vector<Observation> released_by(Filter& filter, const std::vector<Observation>& obs) {
+  std::vector<Observation> released;
+  for (const auto& o : obs) {
+    const auto r = filter.add(o);
+    released.insert(released.end(), r.begin(), r.end());
+  }
+  const auto r = filter.flush();
+  released.insert(released.end(), r.begin(), r.end());
+  return released;
+}
+
 // Typical incoming balls from the opponent's end (ball-machine-like), spin in rad/s:
 // topspin w_y < 0, backspin w_y > 0 (Table 4.5 signs for a ball flying toward -x).
 inline BallState launch(const Eigen::Vector3d& velocity, const Eigen::Vector3d& spin,

@@ -27,18 +27,6 @@ using estimation::OutlierFilter;
 
 constexpr double kRate = 150.0;
 
-// Every observation through `f`, then its flush: what the filter released, in order.
-std::vector<Observation> released_by(estimation::OutlierFilter& f, const std::vector<Observation>& obs) {
-  std::vector<Observation> released;
-  for (const auto& o : obs) {
-    const auto r = f.add(o);
-    released.insert(released.end(), r.begin(), r.end());
-  }
-  const auto r = f.flush();
-  released.insert(released.end(), r.begin(), r.end());
-  return released;
-}
-
 struct Frame {
   Observation obs;
   bool hand = false;      // a false detection on the player's hand/racket
