@@ -261,6 +261,43 @@ TEST_F(PlannerFixture, BadTargetsAreRefusedAndTheRunningPlanKeepsGoing) {
   EXPECT_EQ(p.stats().strokes_completed, 1);
 }
 
+TEST_F(PlannerFixture, HittingStateCheckGivesTheRefusalsOfSetStrokeTarget) {
+  // check_hitting_state is the time-independent part of set_stroke_target (a stroke source asks
+  // it before publishing): the same verdicts and reasons, and for a good target the joints of the
+  // pose and the joint velocity of the racket velocity.
+  MotionPlanner p(model_, options_);
+  ASSERT_TRUE(p.reset(0.0, options_.ready_q));
+  auto pose_of = [](const StrokeTarget& t) {
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = t.orientation;
+    pose.translation() = t.position;
+    return pose;
+  };
+  StrokeTarget far = stroke(0.6, 0.0, 0.3);
+  far.position = Eigen::Vector3d(1.5, 0.0, 0.3);
+  const StrokeTarget cases[] = {stroke(0.6, 0.0, 0.04), far, stroke(0.6, 0.0, 0.3, 6.0)};
+  const char* needles[] = {"collides", "unreachable", "target velocity not reachable"};
+  for (int i = 0; i < 3; ++i) {
+    const HitStateCheck c = p.check_hitting_state(pose_of(cases[i]), cases[i].velocity, options_.ready_q);
+    EXPECT_FALSE(c.ok) << needles[i];
+    EXPECT_NE(c.reason.find(needles[i]), std::string::npos) << c.reason;
+    EXPECT_EQ(c.collision, i == 0);
+    const StrokeDecision d = p.set_stroke_target(cases[i]);
+    EXPECT_FALSE(d.accepted);
+    EXPECT_EQ(d.reason, c.reason);
+  }
+  const StrokeTarget good = stroke(0.6, 0.2, 0.3, 1.5);
+  const HitStateCheck c = p.check_hitting_state(pose_of(good), good.velocity, options_.ready_q);
+  ASSERT_TRUE(c.ok) << c.reason;
+  EXPECT_LT((model_.tool_in_table(c.q).translation() - good.position).norm(), 1e-9);
+  const Eigen::Matrix<double, 6, 1> twist = model_.tool_jacobian_in_table(c.q) * c.qd;
+  EXPECT_LT((twist.head<3>() - good.velocity).norm(), 1e-9);
+  EXPECT_LT(twist.tail<3>().norm(), 1e-9);
+  EXPECT_TRUE(p.set_stroke_target(good).accepted);
+  const Eigen::Vector3d nan_velocity(std::nan(""), 0, 0);
+  EXPECT_FALSE(p.check_hitting_state(pose_of(good), nan_velocity, options_.ready_q).ok);
+}
+
 TEST_F(PlannerFixture, StopBrakesWithinLimitsAndRefusesTargets) {
   MotionPlanner p(model_, options_);
   ASSERT_TRUE(p.reset(0.0, options_.ready_q));

@@ -4,6 +4,8 @@
 #   - collision and workspace checks of arm and racket against table, net and floor
 #   - the motion-planning core (ready pose -> stroke -> return to ready, every 4 ms)
 #   - run_otg_command, the `topspin otg` subcommand as a library call (JSON lines)
+#   - the racket frames (message vs tool), and robot_model_params.h: the robot model as node
+#     parameters (header-only; the one header that needs the framework, for nodes)
 # See docs/otg.md. The robot model (kinematics, limits) is in the domain library.
 add_library(topspin_robot_lib STATIC
   src/otg_axis.cpp
@@ -12,6 +14,7 @@ add_library(topspin_robot_lib STATIC
   src/cartesian_otg.cpp
   src/motion_planner.cpp
   src/otg_command.cpp
+  src/racket_frames.cpp
 )
 add_library(topspin::robot_lib ALIAS topspin_robot_lib)
 set_target_properties(topspin_robot_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)

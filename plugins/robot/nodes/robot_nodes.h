@@ -5,13 +5,9 @@
 //                    controller speaks exactly the interface, ports and datagram format the PC
 //                    side uses (a real KR C4 has these in its own config files); in virtual time
 //                    it also carries the hand-shakes that keep a run deterministic.
-//   the robot model  parameters (base pose in the table frame, racket offset, acceleration and
-//                    jerk limits) every robot node declares the same way, so a graph can keep
-//                    them consistent;
-//   racket frames    the messages' racket frame (topspin.StrokeTarget / topspin.RacketPose: z =
-//                    face normal, policy/stroke_action.h) and the robot model's tool frame (x =
-//                    face normal, domain/robot_model.h) differ by a fixed rotation, applied here
-//                    once at the node boundary;
+//   racket_from_joints  the racket pose and velocity of a joint state, in the message convention
+//                    (the robot model's parameters and the racket frames are the robot library's:
+//                    topspin/robot/robot_model_params.h, topspin/robot/racket_frames.h);
 //   virtual-time phases within a 4 ms cycle (see docs/robot.md, "Virtual time").
 #pragma once
 
@@ -26,6 +22,8 @@
 #include <topspin/node.h>
 
 #include "topspin/domain/robot_model.h"
+#include "topspin/robot/racket_frames.h"
+#include "topspin/robot/robot_model_params.h"
 
 namespace topspin::robot::nodes {
 
@@ -75,20 +73,10 @@ inline constexpr double kSimulatorPhase = 0.0;
 inline constexpr double kInterfacePhase = 0.5;
 inline constexpr double kPlannerPhase = 0.75;
 
-// ------------------------------------------------------------------------------ robot model
-
-// Declares base_position, base_yaw_deg, tool_offset, acceleration_max, jerk_max.
-void add_robot_model_params(NodeSpec& spec);
-// The model for those parameters; throws std::invalid_argument naming the parameter.
-domain::RobotModel robot_model_from_params(const Params& params);
-
-// ----------------------------------------------------------------------------- racket frames
-
-// The tool (racket) rotation of the robot model for a message orientation (z = face normal),
-// and back. Message frame at zero angles: x up, y toward -y of the table, z (normal) toward the
-// opponent; tool frame of the ready pose: x (normal) toward the opponent, y = table y, z up.
-Eigen::Matrix3d tool_rotation_from_message(const Eigen::Quaterniond& message_orientation);
-Eigen::Quaterniond message_orientation_from_tool(const Eigen::Matrix3d& tool_rotation);
+// ------------------------------------------------------------------- robot model, racket frames
+// add_robot_model_params / robot_model_from_params (topspin/robot/robot_model_params.h) and
+// tool_rotation_from_message / message_orientation_from_tool (topspin/robot/racket_frames.h)
+// are the robot library's; the policy plugin's stroke nodes use them too.
 
 // The racket pose and velocity (message convention) of joint state (q, qd).
 msg::RacketPose racket_from_joints(const domain::RobotModel& model, const domain::JointVector& q,

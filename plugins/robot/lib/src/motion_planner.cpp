@@ -206,6 +206,55 @@ StrokeDecision MotionPlanner::refuse(StrokeDecision d, const std::string& reason
   return d;
 }
 
+HitStateCheck MotionPlanner::check_hitting_state(const Eigen::Isometry3d& pose, const Eigen::Vector3d& velocity,
+                                                const domain::JointVector& q_near) const {
+  HitStateCheck out;
+  auto refuse_with = [&out](std::string reason, bool collision) {
+    out.reason = std::move(reason);
+    out.collision = collision;
+    return out;
+  };
+  if (!pose.matrix().allFinite() || !velocity.allFinite() || !q_near.allFinite())
+    return refuse_with("invalid stroke target: a value is not finite", false);
+  domain::IkSolution ik = model_.inverse_nearest(pose, q_near);
+  if (!ik.ok) return refuse_with("target pose " + ik.message, false);
+  // The nearest solution may lie outside the position bounds (margin, correction window) where
+  // its 2 pi variant of a4 or a6 (the same pose) does not.
+  for (int i : {3, 5}) {
+    const double lo = planning_limits_.position_min[i], hi = planning_limits_.position_max[i];
+    const double m_lo = model_.limits().position_min[i], m_hi = model_.limits().position_max[i];
+    double& qi = ik.q[i];
+    if (qi > hi && qi - 2 * std::numbers::pi >= std::max(lo, m_lo)) qi -= 2 * std::numbers::pi;
+    else if (qi < lo && qi + 2 * std::numbers::pi <= std::min(hi, m_hi)) qi += 2 * std::numbers::pi;
+  }
+  for (int i = 0; i < 6; ++i) {
+    if (ik.q[i] < planning_limits_.position_min[i] || ik.q[i] > planning_limits_.position_max[i])
+      return refuse_with(
+          format("target pose outside the position bounds: %s = %.2f deg, bounds [%.2f, %.2f] deg (joint limits, "
+                 "margin, RSI correction window)",
+                 kAxis[i], ik.q[i] * 180 / std::numbers::pi, planning_limits_.position_min[i] * 180 / std::numbers::pi,
+                 planning_limits_.position_max[i] * 180 / std::numbers::pi),
+          false);
+  }
+  std::string why;
+  if (collision_ && collision_->collides(ik.q, &why)) return refuse_with("target pose collides: " + why, true);
+  const Eigen::PartialPivLU<domain::Jacobian6> lu(model_.tool_jacobian_in_table(ik.q));
+  if (!(lu.rcond() > 1e-7)) return refuse_with("target pose is at a kinematic singularity", false);
+  Eigen::Matrix<double, 6, 1> twist;
+  twist << velocity, Eigen::Vector3d::Zero();
+  const domain::JointVector qd_hit = lu.solve(twist);
+  for (int i = 0; i < 6; ++i) {
+    if (std::abs(qd_hit[i]) > planning_limits_.velocity_max[i])
+      return refuse_with(format("target velocity not reachable: %s needs %.3f rad/s, limit %.3f rad/s", kAxis[i],
+                                std::abs(qd_hit[i]), planning_limits_.velocity_max[i]),
+                         false);
+  }
+  out.ok = true;
+  out.q = ik.q;
+  out.qd = qd_hit;
+  return out;
+}
+
 StrokeDecision MotionPlanner::set_stroke_target(const StrokeTarget& target) {
   ++stats_.targets;
   StrokeDecision d;
@@ -228,48 +277,19 @@ StrokeDecision MotionPlanner::set_stroke_target(const StrokeTarget& target) {
   pose.translation() = target.position;
 
   // Joint target: IK nearest the current configuration, velocity through the Jacobian.
-  domain::IkSolution ik = model_.inverse_nearest(pose, last_.q);
-  if (!ik.ok) return refuse(d, "target pose " + ik.message, false);
-  // The nearest solution may lie outside the position bounds (margin, correction window) where
-  // its 2 pi variant of a4 or a6 (the same pose) does not.
-  for (int i : {3, 5}) {
-    const double lo = planning_limits_.position_min[i], hi = planning_limits_.position_max[i];
-    const double m_lo = model_.limits().position_min[i], m_hi = model_.limits().position_max[i];
-    double& qi = ik.q[i];
-    if (qi > hi && qi - 2 * std::numbers::pi >= std::max(lo, m_lo)) qi -= 2 * std::numbers::pi;
-    else if (qi < lo && qi + 2 * std::numbers::pi <= std::min(hi, m_hi)) qi += 2 * std::numbers::pi;
-  }
-  for (int i = 0; i < 6; ++i) {
-    if (ik.q[i] < planning_limits_.position_min[i] || ik.q[i] > planning_limits_.position_max[i])
-      return refuse(d,
-                    format("target pose outside the position bounds: %s = %.2f deg, bounds [%.2f, %.2f] deg (joint limits, "
-                           "margin, RSI correction window)",
-                           kAxis[i], ik.q[i] * 180 / std::numbers::pi, planning_limits_.position_min[i] * 180 / std::numbers::pi,
-                           planning_limits_.position_max[i] * 180 / std::numbers::pi),
-                    false);
-  }
+  const HitStateCheck hit = check_hitting_state(pose, target.velocity, last_.q);
+  if (!hit.ok) return refuse(d, hit.reason, hit.collision);
+  const domain::JointVector& q_hit = hit.q;
+  const domain::JointVector& qd_hit = hit.qd;
   std::string why;
-  if (collision_ && collision_->collides(ik.q, &why)) return refuse(d, "target pose collides: " + why, true);
-  const Eigen::PartialPivLU<domain::Jacobian6> lu(model_.tool_jacobian_in_table(ik.q));
-  if (!(lu.rcond() > 1e-7)) return refuse(d, "target pose is at a kinematic singularity", false);
-  Eigen::Matrix<double, 6, 1> twist;
-  twist << target.velocity, Eigen::Vector3d::Zero();
-  const domain::JointVector qd_hit = lu.solve(twist);
-  for (int i = 0; i < 6; ++i) {
-    if (std::abs(qd_hit[i]) > planning_limits_.velocity_max[i])
-      return refuse(d,
-                    format("target velocity not reachable: %s needs %.3f rad/s, limit %.3f rad/s", kAxis[i],
-                           std::abs(qd_hit[i]), planning_limits_.velocity_max[i]),
-                    false);
-  }
 
   Plan next;
   double duration = 0;
-  domain::JointVector q_end = ik.q, qd_end = qd_hit, qdd_end = domain::JointVector::Zero();
+  domain::JointVector q_end = q_hit, qd_end = qd_hit, qdd_end = domain::JointVector::Zero();
   TrajectoryCheck check;
   if (options_.space == GenerationSpace::kJoint) {
     OtgInput in = joint_input(last_);
-    in.target_position = ik.q;
+    in.target_position = q_hit;
     in.target_velocity = qd_hit;
     in.minimum_duration = std::max(0.0, time_to_hit);
     if (generate_trajectory(in, &scratch_) != OtgStatus::kOk)
@@ -292,7 +312,7 @@ StrokeDecision MotionPlanner::set_stroke_target(const StrokeTarget& target) {
       const double remaining = plan_.t_end - t_now;
       auto feasible = [&](double frac, OtgOutput* out) {
         OtgInput x = in;
-        x.target_position = q_a + frac * (ik.q - q_a);
+        x.target_position = q_a + frac * (q_hit - q_a);
         x.target_velocity = qd_a + frac * (qd_hit - qd_a);
         if (generate_trajectory(x, out) == OtgStatus::kOk && out->trajectory.duration() <= t_allowed + 1e-9) return true;
         // The hitting time may fall into a blocked interval of some axis (Berscheid & Kroger:
@@ -315,7 +335,7 @@ StrokeDecision MotionPlanner::set_stroke_target(const StrokeTarget& target) {
             hi = mid;
           }
         }
-        q_end = q_a + lo * (ik.q - q_a);
+        q_end = q_a + lo * (q_hit - q_a);
         qd_end = qd_a + lo * (qd_hit - qd_a);
         d.aimed_nearest = true;
         d.nearest_fraction = lo;

@@ -118,6 +118,15 @@ struct StrokeDecision {
   double nearest_fraction = 1;
 };
 
+// The time-independent checks of a hitting state (set_stroke_target runs them first).
+struct HitStateCheck {
+  bool ok = false;
+  bool collision = false;  // refused because arm or racket would touch table, net or floor
+  std::string reason;      // why not, when !ok (the planner's refusal text)
+  domain::JointVector q = domain::JointVector::Zero();   // rad, the joints at the hit
+  domain::JointVector qd = domain::JointVector::Zero();  // rad/s, through the Jacobian
+};
+
 struct PlannerSetpoint {
   double time = 0;  // s, planner clock: the time this setpoint is for
   domain::JointVector q = domain::JointVector::Zero();
@@ -150,6 +159,14 @@ class MotionPlanner {
 
   // Evaluates a stroke target from the state of the last emitted setpoint.
   StrokeDecision set_stroke_target(const StrokeTarget& target);
+
+  // Can the racket be at `pose` (tool frame in the table frame) with linear velocity `velocity`
+  // at all, whenever it is due: inverse kinematics nearest q_near, the planning position bounds
+  // (margin, correction window), collisions, singularity, the joint velocities through the
+  // Jacobian against the planning limits. Not whether it can get there in time. Pure (a stroke
+  // source asks it to choose a hitting point the planner will accept, policy/LearnedStroke).
+  HitStateCheck check_hitting_state(const Eigen::Isometry3d& pose, const Eigen::Vector3d& velocity,
+                                    const domain::JointVector& q_near) const;
 
   // The setpoint for the next cycle (time of the last one + cycle_time).
   PlannerSetpoint step();
