@@ -27,6 +27,6 @@ topspin_add_test(policy_fuzz_replay_test
 # The nodes, loaded from the built plugin and run in graphs.
 topspin_add_test(policy_nodes_test
   SOURCES nodes_test.cpp
-  LIBRARIES topspin_policy_lib topspin_core topspin_messages
+  LIBRARIES topspin_policy_lib topspin_robot_lib topspin_core topspin_messages
   LABELS policy)
 add_dependencies(policy_nodes_test topspin_plugin_policy topspin_plugin_core)

@@ -7,10 +7,14 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 
 #include "topspin/graph.h"
 #include "topspin/plugin_loader.h"
 #include "topspin/policy/policy_file.h"
+#include "topspin/robot/motion_planner.h"
+#include "topspin/robot/racket_frames.h"
 #include "topspin/runtime.h"
 
 using namespace topspin;
@@ -69,6 +73,34 @@ RunResult run_text(const std::string& text, const std::string& name = "g.yaml") 
 double num(const Json& j) { return j.get<double>(); }
 
 const char* kFast = "warmup_strokes: 30, train_steps: 12, critic_hidden: [32, 32], actor_hidden: [32]";
+
+// The rows of a core/CsvSink file as column -> text (quoted fields may hold commas).
+std::vector<std::map<std::string, std::string>> read_csv(const fs::path& file) {
+  std::ifstream in(file);
+  auto split = [](const std::string& line) {
+    std::vector<std::string> out(1);
+    bool quoted = false;
+    for (std::size_t i = 0; i < line.size(); ++i) {
+      const char c = line[i];
+      if (c == '"' && quoted && i + 1 < line.size() && line[i + 1] == '"') out.back() += line[++i];
+      else if (c == '"') quoted = !quoted;
+      else if (c == ',' && !quoted) out.emplace_back();
+      else out.back() += c;
+    }
+    return out;
+  };
+  std::string line;
+  std::getline(in, line);
+  const std::vector<std::string> header = split(line);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> f = split(line);
+    std::map<std::string, std::string> row;
+    for (std::size_t i = 0; i < header.size() && i < f.size(); ++i) row[header[i]] = f[i];
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
 
 }  // namespace
 
@@ -307,4 +339,98 @@ TEST(LearnedStrokeNode, MeetsLowRisingBallsLaterWhenAskedTo) {
   ASSERT_TRUE(on.ok) << on.error;
   EXPECT_GT(on.summary["policy"]["later_hits"].get<std::int64_t>(), 0);
   EXPECT_EQ(on.summary["policy"]["outcomes"].get<std::int64_t>(), 40);
+}
+
+TEST(LearnedStrokeNode, ReachCheckMovesStrokesThePlannerWouldRefuseAlongTheFlight) {
+  // reach_check with a robot standing 0.25 m further back than the default (base_position): at the
+  // one-step world's hitting plane (x = 0.1 m) many balls are out of its reach, 20-100 ms later
+  // (nearer the robot) many are not. Every published target is checked here with
+  // robot/MotionPlanner's own hitting-state check for the same robot.
+  const std::string robot = "tool_offset: [0.15, 0, -0.1], base_position: [-0.8, 0, -0.3]";
+  auto run = [&](bool reach, const std::string& tag) {
+    const std::string g = "settings: {seed: 7}\n"
+                          "nodes:\n"
+                          "  world: {type: policy/OneStepWorld, params: {balls: 20}}\n"
+                          "  policy: {type: policy/LearnedStroke, params: {" + std::string(kFast) + ", " + robot +
+                          ", reach_check: " + (reach ? "true" : "false") + "}}\n"
+                          "  targets: {type: core/CsvSink, params: {file: " + (dir() / (tag + "_targets.csv")).string() + "}}\n"
+                          "  predictions: {type: core/CsvSink, params: {file: " + (dir() / (tag + "_predictions.csv")).string() + "}}\n"
+                          "edges:\n"
+                          "  - {from: world.trajectory, to: policy.trajectory}\n"
+                          "  - {from: policy.target, to: world.target, delay: 0.001}\n"
+                          "  - {from: world.outcome, to: policy.outcome, delay: 0.001}\n"
+                          "  - {from: policy.target, to: targets.in}\n"
+                          "  - {from: world.trajectory, to: predictions.in}\n";
+    const RunResult r = run_text(g, tag + ".yaml");
+    EXPECT_TRUE(r.ok) << r.error;
+    return r.summary["policy"];
+  };
+  domain::RobotModelOptions mo = domain::kr6r900sixx_default_options();
+  mo.table_from_base.translation() = Eigen::Vector3d(-0.8, 0, -0.3);
+  mo.flange_from_tool.translation() = Eigen::Vector3d(0.15, 0, -0.1);
+  const domain::RobotModel model(mo);
+  const robot::MotionPlannerOptions po = robot::default_motion_planner_options(model);
+  const robot::MotionPlanner planner(model, po);
+  struct Counts {
+    int valid = 0, passing = 0, moved = 0;
+    std::vector<int> passes;  // per target: 1 passes the check, 0 fails, -1 invalid
+    std::vector<double> delays;
+  };
+  auto check = [&](const std::string& tag) {
+    const auto targets = read_csv(dir() / (tag + "_targets.csv"));
+    const auto predictions = read_csv(dir() / (tag + "_predictions.csv"));
+    EXPECT_EQ(targets.size(), predictions.size());  // one target per prediction
+    Counts c;
+    for (std::size_t i = 0; i < targets.size() && i < predictions.size(); ++i) {
+      const auto& t = targets[i];
+      const auto& p = predictions[i];
+      EXPECT_EQ(t.at("stamp_s"), p.at("stamp_s"));
+      c.passes.push_back(-1);
+      c.delays.push_back(0);
+      if (t.at("valid") != "1") continue;
+      ++c.valid;
+      auto d = [&t](const char* k) { return std::stod(t.at(k)); };
+      Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+      pose.translation() = Eigen::Vector3d(d("position.x"), d("position.y"), d("position.z"));
+      pose.linear() = robot::tool_rotation_from_message(
+          Eigen::Quaterniond(d("orientation.w"), d("orientation.x"), d("orientation.y"), d("orientation.z")));
+      c.passes.back() =
+          planner.check_hitting_state(pose, Eigen::Vector3d(d("velocity.x"), d("velocity.y"), d("velocity.z")), po.ready_q).ok;
+      c.passing += c.passes.back();
+      const double delay = d("hitting_time") - std::stod(p.at("hitting_time"));
+      c.delays.back() = delay;
+      EXPECT_GE(delay, -1e-9);
+      EXPECT_LE(delay, 0.1 + 1e-6);  // max_reach_delay
+      if (delay > 1e-6) {
+        ++c.moved;
+        EXPECT_NEAR(std::fmod(delay + 1e-6, 0.02), 1e-6, 1e-5) << "not a multiple of reach_step: " << delay;
+        // Moved along the flight: nearer the robot.
+        EXPECT_LT(d("position.x"), std::stod(p.at("hitting_point.x")));
+      }
+    }
+    return c;
+  };
+  const Json off = run(false, "reach_off");
+  const Json on = run(true, "reach_on");
+  const Counts c_off = check("reach_off"), c_on = check("reach_on");
+  std::cout << "targets passing the planner's check: " << c_off.passing << " of " << c_off.valid << " without, "
+            << c_on.passing << " of " << c_on.valid << " with reach_check (" << c_on.moved << " moved)\n";
+  EXPECT_EQ(off.count("reach_moved"), 0u);
+  EXPECT_EQ(c_off.moved, 0);
+  EXPECT_GT(c_on.moved, 10);
+  EXPECT_EQ(on["reach_moved"].get<int>(), c_on.moved);
+  // Without the check a third or more fail; with it, only those the node found no point for. The
+  // warm-up's actions are the same in both runs (same seed, same flights): a stroke that passes
+  // at the plane is not moved.
+  EXPECT_LT(c_off.passing, c_on.passing);
+  EXPECT_LE(c_off.passing, c_off.valid * 2 / 3);
+  EXPECT_GT(c_off.passing, 0);
+  ASSERT_EQ(c_off.passes.size(), c_on.passes.size());
+  for (std::size_t i = 0; i < c_off.passes.size(); ++i)
+    if (c_off.passes[i] == 1) {
+      EXPECT_EQ(c_on.passes[i], 1) << "target " << i;
+      EXPECT_EQ(c_on.delays[i], 0.0) << "target " << i;
+    }
+  EXPECT_EQ(c_on.valid - c_on.passing, on["reach_unreachable"].get<int>());
+  EXPECT_EQ(on["outcomes"].get<int>(), 20);
 }

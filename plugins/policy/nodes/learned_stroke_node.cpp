@@ -10,7 +10,9 @@
 //             learner's actions residuals on it), commit_before_hit (hold the action the robot
 //             executes), referee_goals, state_clip_sigma, state_components, extrapolate_out,
 //             min_hit_height / max_hit_delay (policy/ModelStroke's later hit of a low rising ball,
-//             for every base) (docs/learning.md section 11).
+//             for every base), reach_check / reach_step / max_reach_delay with the robot model
+//             parameters (the planner's: a stroke robot/MotionPlanner would refuse is met later
+//             along the flight where it passes) (docs/learning.md section 11).
 // A drill is "the rally graph with policy/LearnedStroke and a goal schedule": goals [2.0, 0]
 // for serve, [2.4, 0] for I-/V-play and the ball machine, [2.2, -0.3, 2.2, 0.3] for X-play.
 // Training: synchronous in virtual time (deterministic; the clock stands still meanwhile),
@@ -29,6 +31,9 @@
 #include "topspin/policy/heuristic_stroke.h"
 #include "topspin/policy/model_stroke.h"
 #include "topspin/policy/online_learner.h"
+#include "topspin/robot/motion_planner.h"
+#include "topspin/robot/racket_frames.h"
+#include "topspin/robot/robot_model_params.h"
 
 namespace topspin::policy {
 namespace {
@@ -54,7 +59,7 @@ class LearnedStrokeNode final : public Node {
     auto deg3 = [](const ActionVector& a) {
       return std::vector<double>{rad_to_deg(a(0)), rad_to_deg(a(1)), a(2)};
     };
-    return NodeSpec("policy/LearnedStroke",
+    NodeSpec spec = NodeSpec("policy/LearnedStroke",
                     "Stroke policy learned online from the referee's outcomes (APRG, PRG, DDPG or TD3).")
         .input(kTrajectory)
         .input(kOutcome)
@@ -145,11 +150,23 @@ class LearnedStrokeNode final : public Node {
                         "this high; the learner sees the state there (0: off)."))
         .param(ParamSpec::real("max_hit_delay", ModelStrokeOptions{}.max_hit_delay).unit("s").range(0, 0.3)
                    .doc("At most this long after the plane crossing."))
+        .param(ParamSpec::boolean("reach_check", false)
+                   .doc("Check each stroke as robot/MotionPlanner will (inverse kinematics, joint bounds, collisions, joint "
+                        "velocities at the hit; the robot model parameters below must be the planner's). A stroke it would "
+                        "refuse is moved later along the ball's flight (nearer the robot), in steps of reach_step up to "
+                        "max_reach_delay, to the first point where it passes; the action is recomputed for the ball "
+                        "there and the learner sees that state. None passes: the original stroke (refused, learned as "
+                        "a failure)."))
+        .param(ParamSpec::real("reach_step", 0.02).unit("s").range(0.004, 0.1).doc("Step of the reach search."))
+        .param(ParamSpec::real("max_reach_delay", 0.1).unit("s").range(0, 0.3)
+                   .doc("The reach search goes at most this far past the hitting point."))
         .param(ParamSpec::real("roll_deg", 0.0).unit("deg").range(-180, 180).doc("Racket roll (x angle) at y = 0."))
         .param(ParamSpec::real("roll_per_m_deg", 0.0).unit("deg/m").range(-360, 360).doc("Roll change per metre of hitting y."))
         .param(ParamSpec::real("ball_radius", 0.02).unit("m").range(0.0, 0.05).doc("Racket centre offset behind the ball centre."))
         .param(ParamSpec::integer("seed", 0).min(0).doc("Seed of the networks and the exploration; 0: the node's graph seed."))
         .param(ParamSpec::integer("torch_threads", 1).min(1).max(64).doc("libtorch intra-op threads (process-wide)."));
+    robot::add_robot_model_params(spec);
+    return spec;
   }
 
   void configure(NodeContext& ctx) override {
@@ -226,6 +243,18 @@ class LearnedStrokeNode final : public Node {
     }
     validate_for_node(model, ctx);
     later_ = model;
+    if (p.boolean("reach_check")) {
+      reach_step_ = p.real("reach_step");
+      max_reach_delay_ = p.real("max_reach_delay");
+      try {
+        robot_ = std::make_unique<domain::RobotModel>(robot::robot_model_from_params(p));
+        const robot::MotionPlannerOptions po = robot::default_motion_planner_options(*robot_);
+        ready_q_ = po.ready_q;
+        reach_ = std::make_unique<robot::MotionPlanner>(*robot_, po);
+      } catch (const std::exception& e) {
+        throw std::invalid_argument(name + ": reach_check: " + e.what());
+      }
+    }
     if (const std::string base = p.text("base"); base != "none") {
       // The base stroke aims at the mean goal of the schedule; executed strokes are clamped
       // into absolute_box.
@@ -290,6 +319,10 @@ class LearnedStrokeNode final : public Node {
     ctx.report("failures", s.failures);
     ctx.report("outs_extrapolated", extrapolated_);
     ctx.report("later_hits", later_hits_);
+    if (reach_) {
+      ctx.report("reach_moved", reach_moved_);
+      ctx.report("reach_unreachable", reach_unreachable_);
+    }
     ctx.report("unknown_outcomes", s.unknown_outcomes);
     ctx.report("dropped_transitions", s.dropped);
     ctx.report("train_rounds", s.train_calls);
@@ -344,15 +377,61 @@ class LearnedStrokeNode final : public Node {
     }
     const auto t0 = std::chrono::steady_clock::now();
     const bool hold = commit_ > 0 && (at.hitting_time - stamp).to_seconds() < commit_;
-    const Suggestion s = online_->suggest(flight, state, hold);
+    Suggestion s = online_->suggest(flight, state, hold);
+    msg::PredictedTrajectory hit_at = at;
+    if (reach_) choose_hitting_point(flight, hold, pred, later, &hit_at, &s);
     suggest_us_.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
     if (suggest_us_.size() > 100000) suggest_us_.erase(suggest_us_.begin(), suggest_us_.begin() + 50000);
     const ActionVector a = s.action;  // clamped by the online learner (box, or absolute_box with a base)
-    goals_[flight] = FlightInfo{s.goal, at.hitting_point.head<2>(), s.warmup};
+    goals_[flight] = FlightInfo{s.goal, hit_at.hitting_point.head<2>(), s.warmup};
     char note[160];
     std::snprintf(note, sizeof(note), "%s: %s, goal (%.2f, %.2f)", s.warmup ? "warm-up" : "policy", format_action(a).c_str(),
                   s.goal.x(), s.goal.y());
-    ctx.publish(kTarget, stamp, make_stroke_target(at, a, roll_.at(at.hitting_point.y()), radius_, note));
+    ctx.publish(kTarget, stamp, make_stroke_target(hit_at, a, roll_.at(hit_at.hitting_point.y()), radius_, note));
+  }
+
+  // Would robot/MotionPlanner accept the stroke `action` at the prediction's hitting point? Its
+  // time-independent checks (inverse kinematics from the ready pose, bounds, collisions, joint
+  // velocities); whether the robot gets there in time is the planner's to say.
+  bool reachable(const msg::PredictedTrajectory& at, const ActionVector& action) const {
+    const RacketState r = racket_state_for(action, at.hitting_point, roll_.at(at.hitting_point.y()), radius_);
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = robot::tool_rotation_from_message(r.orientation);
+    pose.translation() = r.position;
+    return reach_->check_hitting_state(pose, r.velocity, ready_q_).ok;
+  }
+
+  // reach_check: the hitting point of the flight's stroke. Before the action is held: the first
+  // point along the flight, reach_step apart from the min_hit_height point `from` up to
+  // max_reach_delay after it, where the stroke passes reachable(). Once held: the point chosen
+  // last before the hold (the robot is on its way there) or a later one. A point is tried with
+  // the current action (cheap), then the action is suggested again for the ball there (the
+  // learner sees that state) and checked again; at most three suggestions. No point passes: the
+  // stroke of the last one tried (refused by the planner, learned as a failure) or of `from`.
+  void choose_hitting_point(std::int64_t flight, bool hold, const msg::PredictedTrajectory& pred, const LaterHit& from,
+                            msg::PredictedTrajectory* at, Suggestion* s) {
+    const auto locked = reach_delay_.find(flight);
+    const double start = hold && locked != reach_delay_.end() ? locked->second : 0.0;
+    int suggestions = 0;
+    for (double d = start; d <= max_reach_delay_ + 1e-9 && suggestions < 3; d += reach_step_) {
+      const LaterHit candidate = d > 0 ? LaterHit{flight_state_after(from.state, d, later_), from.delay + d} : from;
+      if (!candidate.state.allFinite() || candidate.state(2) < radius_) break;  // down at the table
+      const msg::PredictedTrajectory there = moved_to_later_hit(pred, candidate);
+      if (!reachable(there, s->action)) continue;
+      if (d > 0) {
+        *s = online_->suggest(flight, candidate.state, hold);
+        *at = there;
+        ++suggestions;
+        if (!reachable(there, s->action)) continue;
+        ++reach_moved_;
+      }
+      if (!hold) {
+        reach_delay_[flight] = d;
+        while (reach_delay_.size() > 64) reach_delay_.erase(reach_delay_.begin());
+      }
+      return;
+    }
+    ++reach_unreachable_;
   }
 
   void on_outcome(NodeContext& ctx, const msg::StrokeOutcome& o) {
@@ -394,6 +473,13 @@ class LearnedStrokeNode final : public Node {
   double commit_ = 0.0;
   std::int64_t extrapolated_ = 0, later_hits_ = 0;
   ModelStrokeOptions later_;  // the flight model and the min_hit_height rule of the later hit
+  // reach_check: the robot model and the planner whose hitting-state checks are asked.
+  std::unique_ptr<domain::RobotModel> robot_;
+  std::unique_ptr<robot::MotionPlanner> reach_;
+  domain::JointVector ready_q_ = domain::JointVector::Zero();
+  double reach_step_ = 0.02, max_reach_delay_ = 0.1;
+  std::map<std::int64_t, double> reach_delay_;  // flight -> the delay chosen before the hold
+  std::int64_t reach_moved_ = 0, reach_unreachable_ = 0;
   std::string save_path_, mode_text_;
   struct FlightInfo {
     GoalVector goal;

@@ -74,6 +74,15 @@ LaterHit later_hit(const StateVector& state, const ModelStrokeOptions& o) {
   return out;
 }
 
+StateVector flight_state_after(const StateVector& state, double delay, const ModelStrokeOptions& o) {
+  const domain::BallFlightModel model(o.flight);
+  domain::BallState b = ball_from(state);
+  for (double left = delay; left > 1e-12 && b.is_finite(); left -= o.step) b = model.step(b, std::min(o.step, left));
+  StateVector out;
+  out << b.position, b.velocity, b.spin;
+  return out;
+}
+
 ReturnPrediction predict_return(const StateVector& state, const ActionVector& action, const ModelStrokeOptions& o) {
   ReturnPrediction out;
   if (!state.allFinite() || !action.allFinite()) return out;

@@ -111,4 +111,8 @@ struct LaterHit {
 };
 LaterHit later_hit(const StateVector& state, const ModelStrokeOptions& options);
 
+// The ball `delay` seconds after `state` by the options' flight model (RK4 steps of
+// options.step, no bounce); not finite if the integration is not.
+StateVector flight_state_after(const StateVector& state, double delay, const ModelStrokeOptions& options);
+
 }  // namespace topspin::policy
