@@ -11,12 +11,27 @@
 //   BM_SnapshotExport      copying the networks out of libtorch for the control loop
 //   BM_OneStepSimulation   one stroke of the paper's simulation (racket bounce + return flight)
 //   BM_IncomingBall        drawing one incoming ball (aiming + prediction to the plane)
+// The pieces of one suggestion of policy/LearnedStroke in the drills (graphs/drill_common.yaml),
+// for a drill ball at the plane x = 0.3 m:
+//   BM_DrillSuggestion     OnlineLearner::suggest with the model base (policy/ModelStroke's
+//                          stroke, 1.2 / 1.6 m/s) and the APRG residual (actor + post-optimisation)
+//   BM_HitStateCheck/...   MotionPlanner::check_hitting_state of its racket state (the reach
+//                          check, per candidate point): a reachable one (centre) and one the
+//                          planner refuses (a wide ball, 0.6 m out)
+//   BM_FlightStateAfter    the ball 20 ms later by the flight model (per candidate point)
+// A prediction costs one suggestion and one check; a stroke moved by the reach check adds one
+// more suggestion and a check and a flight step per 20 ms tried (at most 3 suggestions).
 #include <random>
 
 #include <benchmark/benchmark.h>
 
 #include "topspin/policy/learner.h"
+#include "topspin/policy/model_stroke.h"
+#include "topspin/policy/online_learner.h"
 #include "topspin/policy/paper_simulation.h"
+#include "topspin/policy/stroke_action.h"
+#include "topspin/robot/motion_planner.h"
+#include "topspin/robot/racket_frames.h"
 
 namespace topspin::policy {
 namespace {
@@ -96,6 +111,63 @@ void BM_IncomingBall(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(gen.sample(rng));
 }
 BENCHMARK(BM_IncomingBall)->Unit(benchmark::kMicrosecond);
+
+// The drills' model base (graphs/drill_common.yaml's flight constants).
+ModelStrokeOptions drill_model() {
+  ModelStrokeOptions m;
+  m.speeds = {1.2, 1.6};
+  m.flight.k_d_override = 0.131837;
+  m.flight.k_m_override = 0.00259503;
+  m.flight.gravity = 9.56353;
+  m.target = GoalVector(2.4, 0.0);
+  return m;
+}
+
+// A drill ball at the hitting plane: rising after the bounce, topspin.
+StateVector drill_ball(double y) {
+  return make_state(Eigen::Vector3d(0.3, y, 0.2), Eigen::Vector3d(-4.0, 0.3 * y, 1.0), Eigen::Vector3d(0, -120, 0));
+}
+
+void BM_DrillSuggestion(benchmark::State& state) {
+  OnlineLearnerOptions o;
+  o.mode = OnlineLearnerOptions::Mode::kFrozen;
+  const ModelStrokeOptions m = drill_model();
+  o.base_policy = [m](const StateVector& s) { return model_stroke(s, m).action; };
+  OnlineLearner online(make_learner(Algorithm::kAprg), o);
+  const StateVector balls[] = {drill_ball(0.0), drill_ball(0.2), drill_ball(-0.3)};
+  std::int64_t flight = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(online.suggest(flight++ / 40, balls[flight % 3], false));
+  state.counters["target_ms"] = 1.0;
+}
+BENCHMARK(BM_DrillSuggestion)->Unit(benchmark::kMicrosecond);
+
+void BM_HitStateCheck(benchmark::State& state, double y) {
+  domain::RobotModelOptions mo = domain::kr6r900sixx_default_options();
+  mo.flange_from_tool.translation() = Eigen::Vector3d(0.15, 0, -0.1);  // sim_rally.yaml's adapter
+  const domain::RobotModel model(mo);
+  const robot::MotionPlannerOptions po = robot::default_motion_planner_options(model);
+  const robot::MotionPlanner planner(model, po);
+  const StateVector ball = drill_ball(y);
+  const RacketState r = racket_state_for(model_stroke(ball, drill_model()).action, ball.head<3>(), 0.0, 0.02);
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = robot::tool_rotation_from_message(r.orientation);
+  pose.translation() = r.position;
+  bool ok = false;
+  for (auto _ : state) {
+    ok = planner.check_hitting_state(pose, r.velocity, po.ready_q).ok;
+    benchmark::DoNotOptimize(ok);
+  }
+  state.counters["passes"] = ok;
+}
+BENCHMARK_CAPTURE(BM_HitStateCheck, centre, 0.0)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_HitStateCheck, wide, 0.6)->Unit(benchmark::kMicrosecond);
+
+void BM_FlightStateAfter(benchmark::State& state) {
+  const ModelStrokeOptions m = drill_model();
+  const StateVector ball = drill_ball(0.3);
+  for (auto _ : state) benchmark::DoNotOptimize(flight_state_after(ball, 0.02, m));
+}
+BENCHMARK(BM_FlightStateAfter)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace topspin::policy
