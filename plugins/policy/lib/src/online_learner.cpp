@@ -41,10 +41,11 @@ void OnlineLearner::publish_snapshot(std::shared_ptr<const PolicySnapshot> s) {
   delete mailbox_.exchange(fresh, std::memory_order_acq_rel);  // an unread older one is dropped
 }
 
-ActionVector OnlineLearner::absolute_from(const StateVector& state, const ActionVector& learner_action) const {
+ActionVector OnlineLearner::absolute_from(const StateVector& state, const ActionVector& learner_action,
+                                         ActionVector* base) const {
   if (!options_.base_policy) return learner_options_.box.clamp(learner_action);
-  const ActionVector base = options_.base_policy(state);
-  return options_.absolute_box.clamp(base + learner_options_.box.clamp(learner_action));
+  *base = options_.base_policy(state);
+  return options_.absolute_box.clamp(*base + learner_options_.box.clamp(learner_action));
 }
 
 ActionVector OnlineLearner::learner_from(const StateVector& state, const ActionVector& absolute) const {
@@ -77,11 +78,13 @@ Suggestion OnlineLearner::suggest(std::int64_t flight, const StateVector& state,
   Pending& p = it->second;
   p.state = state;
   if (!(hold_action && p.has_action)) {
+    p.has_base = false;
     if (!state.allFinite()) {
       p.action = lo.box.clamp(lo.safe_action);
       if (options_.base_policy) p.action = options_.absolute_box.clamp(p.action);
     } else if (p.warmup || !current_->trained()) {
-      p.action = absolute_from(state, lo.safe_action + p.noise);
+      p.action = absolute_from(state, lo.safe_action + p.noise, &p.decision_base);
+      p.has_base = static_cast<bool>(options_.base_policy);
     } else {
       StateVector seen = masked(state);
       if (options_.state_clip_sigma > 0 && current_->state_norm.mean.size() == kStateDim) {
@@ -91,7 +94,8 @@ Suggestion OnlineLearner::suggest(std::int64_t flight, const StateVector& state,
           seen(i) = std::clamp(seen(i), n.mean(i) - k, n.mean(i) + k);
         }
       }
-      p.action = absolute_from(state, current_->suggest(seen, p.goal, p.noise));
+      p.action = absolute_from(state, current_->suggest(seen, p.goal, p.noise), &p.decision_base);
+      p.has_base = static_cast<bool>(options_.base_policy);
     }
     p.has_action = true;
     p.decision_state = state;
@@ -132,7 +136,9 @@ bool OnlineLearner::report(std::int64_t flight, const StrokeResult& result, cons
   // The state the executed action was computed from (a held action's, not a later refinement's).
   const StateVector& decided = p.has_action && p.decision_state.allFinite() ? p.decision_state : p.state;
   t.state = masked(decided);
-  t.action = t.state.allFinite() ? learner_from(decided, p.action) : p.action;
+  if (!t.state.allFinite()) t.action = p.action;
+  else if (p.has_base) t.action = learner_options_.box.clamp(p.action - p.decision_base);
+  else t.action = learner_from(decided, p.action);
   t.failed = !result.landed() || !result.outcome.allFinite();
   t.outcome = t.failed ? failure_outcome(p.state) : result.outcome;
   if (!t.state.allFinite()) {

@@ -150,11 +150,16 @@ class OnlineLearner {
     ActionVector action;   // executed (absolute) action
     ActionVector noise;
     StateVector decision_state = StateVector::Zero();  // the state `action` was computed from
+    // base_policy(decision_state), kept so the stored residual is exactly the executed one
+    // without calling the base again (it may be costly, and may start from its last answer).
+    ActionVector decision_base = ActionVector::Zero();
+    bool has_base = false;
     bool warmup = false;
     bool has_action = false;
   };
   StateVector masked(const StateVector& s) const { return s.cwiseProduct(options_.state_mask); }
-  ActionVector absolute_from(const StateVector& state, const ActionVector& learner_action) const;
+  // The executed action for a learner action; *base: base_policy(state) when there is a base.
+  ActionVector absolute_from(const StateVector& state, const ActionVector& learner_action, ActionVector* base) const;
   ActionVector learner_from(const StateVector& state, const ActionVector& absolute) const;
   void worker_loop();
   void publish_snapshot(std::shared_ptr<const PolicySnapshot> s);
