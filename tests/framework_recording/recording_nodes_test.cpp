@@ -12,6 +12,7 @@
 #include <sstream>
 #include <thread>
 
+#include "../framework/csv_test_util.h"
 #include "../framework/graph_builder.h"
 #include "recording_test_util.h"
 #include "topspin/graph.h"
@@ -458,38 +459,7 @@ TEST(RecordingNodes, NegativeStampsAreSkippedAndCounted) {
   EXPECT_EQ(McapReader::open(file.string()).message_count(), 4u);
 }
 
-// A small RFC 4180 reader for the CSV checks.
-std::vector<std::vector<std::string>> parse_csv(const std::string& text) {
-  std::vector<std::vector<std::string>> rows(1);
-  std::string cell;
-  bool quoted = false;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') {
-        cell += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        cell += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      rows.back().push_back(cell);
-      cell.clear();
-    } else if (c == '\n') {
-      rows.back().push_back(cell);
-      cell.clear();
-      rows.emplace_back();
-    } else {
-      cell += c;
-    }
-  }
-  if (rows.back().empty()) rows.pop_back();
-  return rows;
-}
+using topspin::testing::parse_csv;
 
 TEST(RecordingNodes, CsvSinkWritesOneColumnPerField) {
   const fs::path dir = scratch_dir("csv");

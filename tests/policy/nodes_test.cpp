@@ -8,8 +8,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <sstream>
 
+#include "../framework/csv_test_util.h"
 #include "topspin/graph.h"
 #include "topspin/plugin_loader.h"
 #include "topspin/policy/policy_file.h"
@@ -73,34 +73,6 @@ RunResult run_text(const std::string& text, const std::string& name = "g.yaml") 
 double num(const Json& j) { return j.get<double>(); }
 
 const char* kFast = "warmup_strokes: 30, train_steps: 12, critic_hidden: [32, 32], actor_hidden: [32]";
-
-// The rows of a core/CsvSink file as column -> text (quoted fields may hold commas).
-std::vector<std::map<std::string, std::string>> read_csv(const fs::path& file) {
-  std::ifstream in(file);
-  auto split = [](const std::string& line) {
-    std::vector<std::string> out(1);
-    bool quoted = false;
-    for (std::size_t i = 0; i < line.size(); ++i) {
-      const char c = line[i];
-      if (c == '"' && quoted && i + 1 < line.size() && line[i + 1] == '"') out.back() += line[++i];
-      else if (c == '"') quoted = !quoted;
-      else if (c == ',' && !quoted) out.emplace_back();
-      else out.back() += c;
-    }
-    return out;
-  };
-  std::string line;
-  std::getline(in, line);
-  const std::vector<std::string> header = split(line);
-  std::vector<std::map<std::string, std::string>> rows;
-  while (std::getline(in, line)) {
-    const std::vector<std::string> f = split(line);
-    std::map<std::string, std::string> row;
-    for (std::size_t i = 0; i < header.size() && i < f.size(); ++i) row[header[i]] = f[i];
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
 
 }  // namespace
 
@@ -377,8 +349,8 @@ TEST(LearnedStrokeNode, ReachCheckMovesStrokesThePlannerWouldRefuseAlongTheFligh
     std::vector<double> delays;
   };
   auto check = [&](const std::string& tag) {
-    const auto targets = read_csv(dir() / (tag + "_targets.csv"));
-    const auto predictions = read_csv(dir() / (tag + "_predictions.csv"));
+    const auto targets = topspin::testing::read_csv_rows((dir() / (tag + "_targets.csv")).string());
+    const auto predictions = topspin::testing::read_csv_rows((dir() / (tag + "_predictions.csv")).string());
     EXPECT_EQ(targets.size(), predictions.size());  // one target per prediction
     Counts c;
     for (std::size_t i = 0; i < targets.size() && i < predictions.size(); ++i) {
