@@ -12,7 +12,9 @@
 #include <gtest/gtest.h>
 
 #include "node_test_support.h"
+#include "topspin/domain/ball_bounce.h"
 #include "topspin/domain/ball_flight_id.h"
+#include "topspin/estimation/friction_bounce.h"
 
 namespace topspin::est_test {
 namespace {
@@ -226,6 +228,72 @@ TEST(EstimatorNodes, MagnusSpinSourceFeedsEstimatorAndPredictor) {
   EXPECT_TRUE(carried);
   EXPECT_GT(r.summary.at("spin").at("carried_through_bounce").get<std::int64_t>(), 0);
   EXPECT_GT(r.summary.at("spin").at("update_us_mean").get<double>(), 0.0);
+}
+
+// The spin after a bounce: MagnusSpin puts its last pre-bounce fit through the chosen table
+// contact model (bounce_model, the Predictor's parameter group), and the carried spin stands
+// until a post-bounce fit is at least as confident (carry_until: confident_fit) - the first
+// post-bounce fits rest on a dozen observations - or until the first one (first_fit).
+TEST(EstimatorNodes, MagnusSpinCarriesItsFitThroughTheChosenBounceModelUntilAConfidentFit) {
+  const Eigen::Vector3d spin(0, 150, 20);  // backspin: the two models' spins after the bounce differ by ~40 rad/s
+  const SyntheticFlight f = synthetic_flight(incoming(spin), 0.001, 21);
+  scripts()["carry"] = f.observations;
+  ASSERT_TRUE(f.truth.bounce.has_value());
+  const double tb = f.truth.bounce->before.t;
+  const domain::BallState before = f.truth.bounce->before;
+  const Eigen::Vector3d linear_after = domain::apply_bounce(before, domain::BounceOptions{}).spin;
+  estimation::FrictionBounceOptions fo;
+  fo.restitution = domain::BounceOptions{}.normal_restitution;
+  const Eigen::Vector3d friction_after = estimation::friction_bounce(before, fo).after.spin;
+  ASSERT_GT((linear_after - friction_after).norm(), 35.0) << "the two models must differ for this test to tell them apart";
+
+  struct Run {
+    Eigen::Vector3d first_carried = Eigen::Vector3d::Constant(std::nan(""));
+    double carried_confidence = -1;
+    int carried = 0, held_against_fit = 0, post_fits = 0;
+    double lowest_post_fit_confidence = 2;
+  };
+  auto run = [&](const std::string& params) {
+    const std::string y = "settings: {clock: virtual, seed: 1}\nnodes:\n"
+                          "  src: {type: test/ObservationPlayer, params: {script: carry}}\n"
+                          "  spin: {type: estimation/MagnusSpin, params: " + params + "}\n"
+                          "  sink: {type: core/NullSink}\n"
+                          "edges:\n  - {from: src.observations, to: spin.observations}\n  - {from: spin.spin, to: sink.in}\n";
+    Captured cap;
+    const RunResult r = run_yaml(y, &cap);
+    EXPECT_TRUE(r.ok) << r.error;
+    Run out;
+    for (const auto& [t, e] : cap.of<msg::SpinEstimate>("spin.spin")) {
+      if (t.to_seconds() <= tb || !e.valid) continue;
+      if (e.note.find("carried through the bounce model") != std::string::npos) {
+        if (out.carried++ == 0) {
+          out.first_carried = e.spin;
+          out.carried_confidence = e.confidence;
+        }
+        out.held_against_fit += e.note.find("less confident") != std::string::npos;
+      } else {
+        ++out.post_fits;
+        out.lowest_post_fit_confidence = std::min(out.lowest_post_fit_confidence, e.confidence);
+      }
+    }
+    return out;
+  };
+
+  const Run linear = run("{carry_until: first_fit}");
+  const Run friction = run("{bounce_model: friction, carry_until: first_fit}");
+  const Run confident = run("{bounce_model: friction}");  // carry_until: confident_fit is the default
+  // The carried spin is the chosen model's output for the fitted spin (fit error a few rad/s).
+  EXPECT_LT((linear.first_carried - linear_after).norm(), 12.0) << linear.first_carried.transpose();
+  EXPECT_LT((friction.first_carried - friction_after).norm(), 12.0) << friction.first_carried.transpose();
+  // first_fit: the first post-bounce fit replaces it, however uncertain.
+  ASSERT_GT(friction.post_fits, 0);
+  EXPECT_LT(friction.lowest_post_fit_confidence, friction.carried_confidence);
+  EXPECT_EQ(friction.held_against_fit, 0);
+  // confident_fit: the carried spin stands against those fits; any fit published after the
+  // bounce is at least as confident as the carried spin.
+  EXPECT_GT(confident.held_against_fit, 0);
+  EXPECT_GT(confident.carried, friction.carried);
+  if (confident.post_fits > 0) EXPECT_GE(confident.lowest_post_fit_confidence, confident.carried_confidence);
 }
 
 TEST(EstimatorNodes, KmOfSpinSourceAndPredictorCancel) {

@@ -14,9 +14,13 @@
 // calibrated k_M is the k_m parameter. Every note ends with "k_m=<value>", and consumers rescale
 // a spin fitted with another k_M (and warn) so the Magnus acceleration stays the fitted one.
 // At a table bounce the spin changes: with carry_through_bounce the last pre-bounce fit is put
-// through the bounce model (eq. 3.8, velocity from a polynomial through the pre-bounce
+// through the bounce model (bounce_model: eq. 3.8's matrix or the friction model, the same
+// choice as estimation/Predictor's; velocity from a polynomial through the pre-bounce
 // observations at the contact time) and published until the post-bounce observations allow a
-// fit of their own.
+// fit of their own: with carry_until confident_fit (the default), one at least as confident as
+// the carried spin. Why: the first post-bounce fits rest on a short arc (12-20 observations) and
+// are near-worthless (closed-loop serves, seed 1: hitting-spin error w_y +78 +- 78 rad/s with
+// them, +2 +- 13 with the carried spin; their confidence 0.00-0.05 against the carried 0.7).
 #include <deque>
 
 #include <topspin/plugin.h>
@@ -57,9 +61,13 @@ class MagnusSpinNode final : public Node {
         .param(ParamSpec::boolean("accept_ill_conditioned", false)
                    .doc("Publish ill-conditioned fits as valid (their confidence is still reported)."))
         .param(ParamSpec::boolean("carry_through_bounce", true)
-                   .doc("After a bounce, publish the last pre-bounce spin put through the bounce model until a new fit."));
+                   .doc("After a bounce, publish the last pre-bounce spin put through the bounce model until a new fit."))
+        .param(ParamSpec::choice("carry_until", "confident_fit", {"first_fit", "confident_fit"})
+                   .doc("carry_through_bounce: the carried spin gives way to the first post-bounce fit, or to the first "
+                        "one at least as confident as the carried spin."));
     add_physics_params(s);
     add_bounce_params(s);
+    add_bounce_model_params(s);
     add_segmenter_params(s);
     return s;
   }
@@ -77,10 +85,11 @@ class MagnusSpinNode final : public Node {
     o.max_stddev = p.real("max_stddev");
     accept_ill_ = p.boolean("accept_ill_conditioned");
     carry_ = p.boolean("carry_through_bounce");
+    carry_until_confident_ = p.text("carry_until") == "confident_fit";
     max_obs_ = o.max_observations;
     const auto model = model_from_params(p, ctx.name());
     k_m_ = model.k_m();
-    bounce_ = bounce_from_params(p);
+    bounce_ = bounce_model_from_params(p, model.radius(), ctx.name());
     try {
       fitter_.emplace(model, o);
       book_.emplace(segmenter_from_params(p));
@@ -136,17 +145,21 @@ class MagnusSpinNode final : public Node {
       carried_.reset();
       last_fit_.reset();
     } else if (step.bounce) {
+      // The spin published last goes through the bounce: the fit, or the carried spin still
+      // standing in for the post-bounce fits of an earlier bounce.
+      const std::optional<std::pair<Eigen::Vector3d, double>> before_bounce =
+          carry_until_confident_ && carried_ ? carried_ : (last_fit_ ? std::optional(std::make_pair(last_fit_->spin, last_fit_->confidence)) : std::nullopt);
       carried_.reset();
-      if (carry_ && last_fit_ && segment_.size() >= 3) {
+      if (carry_ && before_bounce && segment_.size() >= 3) {
         const std::vector<Observation> pts(segment_.begin(), segment_.end());
         const auto poly = TrajectoryPolynomial::fit(pts, std::min<int>(2, static_cast<int>(pts.size()) - 1));
         if (poly) {
           domain::BallState before;
           before.t = step.segment.bounce_time;
           before.velocity = poly->velocity(step.segment.bounce_time);
-          before.spin = last_fit_->spin;
-          const domain::BallState after = domain::apply_bounce(before, bounce_);
-          if (after.spin.allFinite()) carried_ = std::make_pair(after.spin, last_fit_->confidence);
+          before.spin = before_bounce->first;
+          const domain::BallState after = bounce_.apply(before);
+          if (after.spin.allFinite()) carried_ = std::make_pair(after.spin, before_bounce->second);
         }
       }
       fitter_->reset();
@@ -166,7 +179,10 @@ class MagnusSpinNode final : public Node {
       warnings_.warn(ctx, ctx.name() + ": flight " + std::to_string(step.flight) + " at " + to_string(stamp) + ": " +
                               fit.warning + " (published as valid=false or the carried spin)");
     }
-    if (usable && fit.spin.allFinite()) {
+    const bool fit_ok = usable && fit.spin.allFinite();
+    const bool fit_wins = fit_ok && (!carried_ || !carry_until_confident_ || fit.confidence >= carried_->second);
+    if (fit_wins && carry_until_confident_) carried_.reset();  // from here on the post-bounce fits stand
+    if (fit_wins) {
       ++estimates_;
       last_fit_ = fit;
       out.valid = true;
@@ -180,7 +196,9 @@ class MagnusSpinNode final : public Node {
       out.valid = true;
       out.spin = carried_->first;
       out.confidence = carried_->second;
-      out.note = "pre-bounce magnus fit carried through the bounce model (" + fit.warning + "); " + k_m_text();
+      char why[96];
+      if (fit_ok) std::snprintf(why, sizeof(why), "post-bounce fit of %d observations less confident: %.3g", fit.observations_used, fit.confidence);
+      out.note = "pre-bounce magnus fit carried through the bounce model (" + (fit_ok ? std::string(why) : fit.warning) + "); " + k_m_text();
     } else {
       ++no_estimates_;
       out.valid = false;
@@ -191,13 +209,13 @@ class MagnusSpinNode final : public Node {
 
   std::optional<MagnusSpinFitter> fitter_;
   std::optional<FlightBook> book_;
-  domain::BounceOptions bounce_;
+  TableBounceModel bounce_;
   std::deque<Observation> segment_;
   std::optional<SpinEstimate> last_fit_;
   std::optional<std::pair<Eigen::Vector3d, double>> carried_;
   std::optional<Time> last_stamp_;
   double k_m_ = 0;
-  bool accept_ill_ = false, carry_ = true;
+  bool accept_ill_ = false, carry_ = true, carry_until_confident_ = true;
   int max_obs_ = 120;
   UpdateTimer timer_;
   WarningLog warnings_;

@@ -75,6 +75,40 @@ domain::BounceOptions bounce_from_params(const Params& p) {
   return o;
 }
 
+domain::BallState TableBounceModel::apply(const domain::BallState& before) const {
+  return friction ? friction_bounce(before, friction_options).after : domain::apply_bounce(before, linear);
+}
+
+void add_bounce_model_params(NodeSpec& spec) {
+  const FrictionBounceOptions d;
+  spec.param(ParamSpec::choice("bounce_model", "linear", {"linear", "friction"})
+                 .doc("Table contact model: the linear matrix of eq. 3.8, or restitution + Coulomb friction "
+                      "(sliding/rolling, Nakashima et al. 2010; restitution = bounce_restitution)."))
+      .param(ParamSpec::real("bounce_friction", d.friction).range(0, 10)
+                 .doc("bounce_model friction: Coulomb friction coefficient ball-table (Nakashima 2010: 0.25)."))
+      .param(ParamSpec::real("bounce_restitution_slope", d.restitution_slope).unit("s/m").range(0, 10)
+                 .doc("bounce_model friction: restitution = bounce_restitution - slope * |vz|."))
+      .param(ParamSpec::real("bounce_inertia_factor", d.inertia_factor).range(0.01, 1)
+                 .doc("bounce_model friction: I / (m r^2) of the ball (2/3: thin shell)."));
+}
+
+TableBounceModel bounce_model_from_params(const Params& p, double radius, const std::string& node) {
+  TableBounceModel m;
+  m.linear = bounce_from_params(p);
+  m.friction = p.text("bounce_model") == "friction";
+  m.friction_options.friction = p.real("bounce_friction");
+  m.friction_options.restitution = p.real("bounce_restitution");
+  m.friction_options.restitution_slope = p.real("bounce_restitution_slope");
+  m.friction_options.inertia_factor = p.real("bounce_inertia_factor");
+  m.friction_options.radius = radius;
+  try {
+    m.friction_options.validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(node + ": " + e.what());
+  }
+  return m;
+}
+
 void add_segmenter_params(NodeSpec& spec) {
   const FlightSegmenterOptions d;
   spec.param(ParamSpec::real("segment_max_gap", d.max_gap).unit("s").range(0.005, 10)

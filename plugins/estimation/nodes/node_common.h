@@ -12,6 +12,10 @@
 //              with another k_m (spin_for_model) and warns once.
 //   bounce     bounce_tangential, bounce_restitution, bounce_spin_to_v, bounce_v_to_spin_x/_y,
 //              bounce_spin_keep (eq. 3.8 with the corrected signs of ball_bounce.h)
+//   bounce model  bounce_model (linear | friction), bounce_friction, bounce_restitution_slope,
+//              bounce_inertia_factor: which model a node puts a ball through a table contact
+//              with (the linear matrix above, or friction_bounce.h with restitution
+//              bounce_restitution); the Predictor and MagnusSpin must use the same one
 //   segmenter  segment_max_gap, segment_max_speed, segment_bounce_max_height,
 //              segment_min_vertical_speed, segment_reversal_min_speed, segment_table_margin
 //              (FlightSegmenter: new flights at gaps, jumps and direction reversals, bounces)
@@ -31,6 +35,7 @@
 #include "topspin/domain/ball_flight_id.h"
 #include "topspin/domain/ball_physics.h"
 #include "topspin/estimation/flight_segmenter.h"
+#include "topspin/estimation/friction_bounce.h"
 #include "topspin/estimation/observation.h"
 
 namespace topspin::estimation::nodes {
@@ -43,6 +48,19 @@ domain::BallFlightModel model_from_params(const Params& p, const std::string& no
 
 void add_bounce_params(NodeSpec& spec);
 domain::BounceOptions bounce_from_params(const Params& p);
+
+// The model of a table contact: the linear matrix (eq. 3.8) or restitution + Coulomb friction.
+struct TableBounceModel {
+  domain::BounceOptions linear;
+  bool friction = false;
+  FrictionBounceOptions friction_options;
+  // The ball just after the contact (same t and position).
+  domain::BallState apply(const domain::BallState& before) const;
+};
+void add_bounce_model_params(NodeSpec& spec);
+// Also reads the bounce group; radius: the ball radius of the node's physics. Throws
+// std::invalid_argument naming the node when the friction options are out of range.
+TableBounceModel bounce_model_from_params(const Params& p, double radius, const std::string& node);
 
 void add_segmenter_params(NodeSpec& spec);
 FlightSegmenterOptions segmenter_from_params(const Params& p);

@@ -33,7 +33,6 @@
 
 #include "node_common.h"
 #include "prediction_message.h"
-#include "topspin/estimation/friction_bounce.h"
 
 namespace topspin::estimation::nodes {
 namespace {
@@ -72,18 +71,10 @@ class PredictorNode final : public Node {
         .param(ParamSpec::integer("max_contacts", d.max_contacts).range(1, 1000)
                    .doc("Most table contacts followed in one prediction; one more ends it like min_bounce_speed."))
         .param(ParamSpec::real("bounce_detect_speed", 0.5).unit("m/s").range(0, 20)
-                   .doc("|v_z| of the falling and the rising state that tell a bounce happened between them."))
-        .param(ParamSpec::choice("bounce_model", "linear", {"linear", "friction"})
-                   .doc("Bounce on the robot's half: the linear matrix of eq. 3.8, or restitution + Coulomb friction "
-                        "(sliding/rolling, Nakashima et al. 2010)."))
-        .param(ParamSpec::real("bounce_friction", 0.25).range(0, 10)
-                   .doc("bounce_model friction: Coulomb friction coefficient ball-table (Nakashima 2010: 0.25)."))
-        .param(ParamSpec::real("bounce_restitution_slope", 0.0).unit("s/m").range(0, 10)
-                   .doc("bounce_model friction: restitution = bounce_restitution - slope * |vz|."))
-        .param(ParamSpec::real("bounce_inertia_factor", 2.0 / 3.0).range(0.01, 1)
-                   .doc("bounce_model friction: I / (m r^2) of the ball (2/3: thin shell)."));
+                   .doc("|v_z| of the falling and the rising state that tell a bounce happened between them."));
     add_physics_params(s);
     add_bounce_params(s);
+    add_bounce_model_params(s);
     return s;
   }
 
@@ -95,7 +86,7 @@ class PredictorNode final : public Node {
     opts_.integrator = integrator_from_text(p.text("integrator"));
     opts_.max_duration = p.real("max_duration");
     opts_.min_approach_speed = p.real("min_approach_speed");
-    opts_.bounce = bounce_from_params(p);
+    opts_.bounce = bounce_from_params(p);  // every contact but the friction model's robot-half one
     opts_.min_bounce_speed = p.real("min_bounce_speed");
     opts_.max_contacts = static_cast<int>(p.integer("max_contacts"));
     max_spin_ = p.real("max_spin");
@@ -103,17 +94,7 @@ class PredictorNode final : public Node {
     sample_interval_ = p.real("sample_interval");
     opts_.record_samples = sample_interval_ > 0;
     min_conf_ = p.real("min_spin_confidence");
-    friction_ = p.text("bounce_model") == "friction";
-    fo_.friction = p.real("bounce_friction");
-    fo_.restitution = p.real("bounce_restitution");
-    fo_.restitution_slope = p.real("bounce_restitution_slope");
-    fo_.inertia_factor = p.real("bounce_inertia_factor");
-    fo_.radius = model_->radius();
-    try {
-      fo_.validate();
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(ctx.name() + ": " + e.what());
-    }
+    bounce_model_ = bounce_model_from_params(p, model_->radius(), ctx.name());
     detect_ = p.real("bounce_detect_speed");
     ctx.on(kSpin, [this](const msg::SpinEstimate& s, Time stamp) {
       if (!s.valid || !s.spin.allFinite() || !std::isfinite(s.confidence) || s.confidence < min_conf_) return;
@@ -225,10 +206,10 @@ class PredictorNode final : public Node {
   // predict_to_plane with the bounce model of the parameters.
   domain::BallPrediction predict(const domain::BallState& b, const domain::PredictionOptions& po) const {
     domain::BallPrediction first = domain::predict_to_plane(*model_, b, po);
-    if (!friction_ || !first.bounce) return first;
+    if (!bounce_model_.friction || !first.bounce) return first;
     const domain::TableContact c = *first.bounce;
     domain::TableContact fc = c;
-    fc.after = friction_bounce(c.before, fo_).after;
+    fc.after = bounce_model_.apply(c.before);
     domain::PredictionOptions rest = po;
     rest.bounced_on_robot_half = true;
     rest.max_duration = po.max_duration - (c.before.t - b.t);
@@ -251,8 +232,7 @@ class PredictorNode final : public Node {
   }
 
   std::optional<domain::BallFlightModel> model_;
-  FrictionBounceOptions fo_;
-  bool friction_ = false;
+  TableBounceModel bounce_model_;
   domain::PredictionOptions opts_;
   double sample_interval_ = 0.01, min_conf_ = 0, detect_ = 0.5, max_spin_ = kDefaultMaxSpin, max_speed_ = 50.0;
   std::int64_t implausible_spin_inputs_ = 0, implausible_state_spins_ = 0, implausible_predictions_ = 0;
