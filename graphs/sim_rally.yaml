@@ -31,8 +31,10 @@
 #   predictor.plane_x = 0.3 m (default 0.1): with the robot base 0.55 m behind the table end
 #     (robot model default) targets at x = 0.1 m sit at the edge of the KR6's reach (wrist centre
 #     unreachable, axis 3 limit); at 0.3 m the robot reaches every hitting height above 0.1 m.
-#   predictor.bounce_model = friction: the world's table contact slides and rolls; the linear
-#     bounce matrix mispredicts the spin after the bounce, which the stroke's pitch depends on.
+#   predictor.bounce_model = spin.bounce_model = friction: the world's table contact slides and
+#     rolls; the linear bounce matrix mispredicts the spin after the bounce, which the stroke's
+#     pitch depends on. The spin source puts its fit through the same model at a bounce and keeps
+#     that spin until a post-bounce fit is as confident (carry_until, docs/estimation.md).
 #   stroke = policy/ModelStroke (Appendix B VI's heuristic: graphs/sim_rally_heuristic.yaml): the
 #     heuristic sets the face angle from the ball's y spin alone; a backspin ball that rises fast
 #     off the table needs another angle than one that falls on the racket. The model's rubber is
@@ -72,11 +74,12 @@ nodes:
   spin:
     type: estimation/MagnusSpin
     params: {k_d: &k_d 0.131837, k_m: &k_m 0.00259503, gravity: &gravity 9.56353,
-             bounce_restitution: &bounce_restitution 0.933481, bounce_tangential: &bounce_tangential 0.775456, bounce_spin_to_v: &bounce_spin_to_v 0.00175142, bounce_vy_to_wx: &bounce_vy_to_wx -24.6603, bounce_vx_to_wy: &bounce_vx_to_wy 16.4681, bounce_spin_keep: &bounce_spin_keep [0.621978, 0.906435, 1], spin_prior_stddev: 30}
+             bounce_restitution: &bounce_restitution 0.933481, bounce_tangential: &bounce_tangential 0.775456, bounce_spin_to_v: &bounce_spin_to_v 0.00175142, bounce_vy_to_wx: &bounce_vy_to_wx -24.6603, bounce_vx_to_wy: &bounce_vx_to_wy 16.4681, bounce_spin_keep: &bounce_spin_keep [0.621978, 0.906435, 1], spin_prior_stddev: 30,
+             bounce_model: &bounce_model friction}
   estimator: {type: estimation/Ekf, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, process_noise: 0.2}}
   predictor:
     type: estimation/Predictor
-    params: {plane_x: 0.3, bounce_model: friction, sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity,
+    params: {plane_x: 0.3, bounce_model: *bounce_model, sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity,
              bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v,
              bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}
   stroke:
