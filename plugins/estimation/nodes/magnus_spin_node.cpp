@@ -147,8 +147,9 @@ class MagnusSpinNode final : public Node {
     } else if (step.bounce) {
       // The spin published last goes through the bounce: the fit, or the carried spin still
       // standing in for the post-bounce fits of an earlier bounce.
-      const std::optional<std::pair<Eigen::Vector3d, double>> before_bounce =
-          carry_until_confident_ && carried_ ? carried_ : (last_fit_ ? std::optional(std::make_pair(last_fit_->spin, last_fit_->confidence)) : std::nullopt);
+      std::optional<std::pair<Eigen::Vector3d, double>> before_bounce;
+      if (carry_until_confident_ && carried_) before_bounce = carried_;
+      else if (last_fit_) before_bounce = std::make_pair(last_fit_->spin, last_fit_->confidence);
       carried_.reset();
       if (carry_ && before_bounce && segment_.size() >= 3) {
         const std::vector<Observation> pts(segment_.begin(), segment_.end());
@@ -196,9 +197,11 @@ class MagnusSpinNode final : public Node {
       out.valid = true;
       out.spin = carried_->first;
       out.confidence = carried_->second;
-      char why[96];
-      if (fit_ok) std::snprintf(why, sizeof(why), "post-bounce fit of %d observations less confident: %.3g", fit.observations_used, fit.confidence);
-      out.note = "pre-bounce magnus fit carried through the bounce model (" + (fit_ok ? std::string(why) : fit.warning) + "); " + k_m_text();
+      if (fit_ok)
+        std::snprintf(buf, sizeof(buf), "post-bounce fit of %d observations less confident: %.3g", fit.observations_used,
+                      fit.confidence);
+      out.note = "pre-bounce magnus fit carried through the bounce model (" + (fit_ok ? std::string(buf) : fit.warning) +
+                 "); " + k_m_text();
     } else {
       ++no_estimates_;
       out.valid = false;

@@ -86,7 +86,6 @@ class PredictorNode final : public Node {
     opts_.integrator = integrator_from_text(p.text("integrator"));
     opts_.max_duration = p.real("max_duration");
     opts_.min_approach_speed = p.real("min_approach_speed");
-    opts_.bounce = bounce_from_params(p);  // every contact but the friction model's robot-half one
     opts_.min_bounce_speed = p.real("min_bounce_speed");
     opts_.max_contacts = static_cast<int>(p.integer("max_contacts"));
     max_spin_ = p.real("max_spin");
@@ -95,6 +94,7 @@ class PredictorNode final : public Node {
     opts_.record_samples = sample_interval_ > 0;
     min_conf_ = p.real("min_spin_confidence");
     bounce_model_ = bounce_model_from_params(p, model_->radius(), ctx.name());
+    opts_.bounce = bounce_model_.linear;  // every contact but the friction model's robot-half one
     detect_ = p.real("bounce_detect_speed");
     ctx.on(kSpin, [this](const msg::SpinEstimate& s, Time stamp) {
       if (!s.valid || !s.spin.allFinite() || !std::isfinite(s.confidence) || s.confidence < min_conf_) return;
