@@ -20,7 +20,9 @@ nodes:
     # learned with the state it was computed from (what the robot executes is what is learned);
     # goals follow the referee's. A stroke the planner would refuse (out of reach, joints too
     # fast) is met later along the flight, where it passes the planner's checks: reach_check,
-    # with the planner's robot model (tool_offset = sim_rally.yaml's &adapter); docs/learning.md,
+    # with the planner's robot model (tool_offset = sim_rally.yaml's &adapter). A ball the racket
+    # missed although the stroke passed the planner's check (the robot came late) is not learned
+    # from (late_miss_is_failure: false); a refused stroke stays a failure. docs/learning.md,
     # "Drills".
     params: {target: ~, referee_goals: true, base: model, safe_action: [0, 0, 0],
              model_speeds: [1.2, 1.6], model_k_d: 0.131837, model_k_m: 0.00259503, model_gravity: 9.56353,
@@ -29,4 +31,4 @@ nodes:
              absolute_box_lower: [-40, -50, 0.4], absolute_box_upper: [40, 35, 2.5],
              critic_hidden: [32, 32], train_steps: 20, height_weight: 0,
              commit_before_hit: 0.25, state_clip_sigma: 3,
-             reach_check: true, tool_offset: [0.15, 0.0, -0.1]}
+             reach_check: true, tool_offset: [0.15, 0.0, -0.1], late_miss_is_failure: false}

@@ -1,6 +1,7 @@
 // The policy plugin's nodes in graphs (plugin loaded from the build): policy/LearnedStroke
 // learning online against policy/OneStepWorld in virtual time (deterministic), saving and
-// frozen reloading, refusal of corrupt and mismatched policies, refused strokes learned as
+// frozen reloading, refusal of corrupt and mismatched policies, late misses of reachable strokes
+// not learned when asked, refused strokes learned as
 // failures, background training in real time, and policy/HeuristicStroke.
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -193,6 +194,36 @@ TEST(LearnedStrokeNode, RefusedStrokesAreLearnedAsFailuresAndAvoided) {
   std::cout << "refused: " << early << " of the 30 warm-up strokes, " << late << " of the 50 after\n";
   EXPECT_GE(early, 4);
   EXPECT_LE(late, early / 2);
+}
+
+TEST(LearnedStrokeNode, LateMissesOfReachableStrokesAreNotLearnedWhenAskedTo) {
+  // The world refuses strokes faster than 1.3 m/s: for the node these are balls its racket missed
+  // although the planner's hitting-state check passed (what the closed loop's late strokes look
+  // like). With reach_check and late_miss_is_failure: false they are not learned (counted); a
+  // stroke the check refuses would still be a failure; without reach_check the node cannot tell,
+  // and every miss is learned as before.
+  auto run = [](const std::string& extra) {
+    const RunResult r = run_text(loop_graph(std::string(kFast) + ", tool_offset: [0.15, 0, -0.1]" + extra,
+                                            "balls: 60, refuse_speed_above: 1.3"));
+    EXPECT_TRUE(r.ok) << r.error;
+    return r.summary;
+  };
+  const Json learned = run(", reach_check: true");
+  const Json skipped = run(", reach_check: true, late_miss_is_failure: false");
+  const Json unchecked = run(", late_miss_is_failure: false");
+  const int misses = learned["world"]["strokes"].get<int>() - learned["world"]["hits"].get<int>();
+  ASSERT_GE(misses, 4);  // the warm-up's 1.2 +- 0.3 m/s has some above 1.3
+  EXPECT_EQ(learned["policy"]["failures"].get<int>(), misses);
+  EXPECT_EQ(learned["policy"]["late_misses_not_learned"].get<int>(), 0);
+  const int skipped_misses = skipped["world"]["strokes"].get<int>() - skipped["world"]["hits"].get<int>();
+  const int not_learned = skipped["policy"]["late_misses_not_learned"].get<int>();
+  EXPECT_GT(not_learned, 0);
+  EXPECT_EQ(skipped["policy"]["failures"].get<int>() + not_learned, skipped_misses);
+  // The warm-up plays the same strokes; its misses are discarded, not learned.
+  EXPECT_LT(skipped["policy"]["failures"].get<int>(), learned["policy"]["failures"].get<int>());
+  EXPECT_EQ(unchecked["policy"]["failures"].get<int>(),
+            unchecked["world"]["strokes"].get<int>() - unchecked["world"]["hits"].get<int>());
+  EXPECT_EQ(unchecked["policy"].count("late_misses_not_learned"), 0u);
 }
 
 TEST(LearnedStrokeNode, BackgroundTrainingInRealTimeNeverBlocksTheCallbacks) {

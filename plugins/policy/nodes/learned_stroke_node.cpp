@@ -12,7 +12,9 @@
 //             min_hit_height / max_hit_delay (policy/ModelStroke's later hit of a low rising ball,
 //             for every base), reach_check / reach_step / max_reach_delay with the robot model
 //             parameters (the planner's: a stroke robot/MotionPlanner would refuse is met later
-//             along the flight where it passes) (docs/learning.md section 11).
+//             along the flight where it passes), late_miss_is_failure (a miss of a stroke that
+//             passed that check is the robot's lateness: learned or not) (docs/learning.md
+//             section 11).
 // A drill is "the rally graph with policy/LearnedStroke and a goal schedule": goals [2.0, 0]
 // for serve, [2.4, 0] for I-/V-play and the ball machine, [2.2, -0.3, 2.2, 0.3] for X-play.
 // Training: synchronous in virtual time (deterministic; the clock stands still meanwhile),
@@ -144,6 +146,10 @@ class LearnedStrokeNode final : public Node {
                         "after the hit (drag-free) instead of as a failure."))
         .param(ParamSpec::boolean("miss_is_failure", true)
                    .doc("Learn from strokes without racket contact (missed or refused by the robot layer) as failures."))
+        .param(ParamSpec::boolean("late_miss_is_failure", true)
+                   .doc("With reach_check: a miss whose last stroke passed the planner's hitting-state check (the robot "
+                        "came late: not the action's doing) is learned as a failure too; false: it is not learned. A "
+                        "stroke the check refused stays a failure."))
         .param(ParamSpec::real("min_hit_height", 0.0).unit("m").range(0, 1)
                    .doc("As policy/ModelStroke's: a rising ball lower than this above the table at the hitting plane is met "
                         "later along its flight (by the model_k_d / model_k_m / model_gravity flight model), where it is "
@@ -205,6 +211,7 @@ class LearnedStrokeNode final : public Node {
       throw std::invalid_argument(w.rfind(name, 0) == 0 ? w : name + ": " + w);
     }
     miss_is_failure_ = p.boolean("miss_is_failure");
+    late_miss_is_failure_ = p.boolean("late_miss_is_failure");
     roll_.offset = deg_to_rad(p.real("roll_deg"));
     roll_.per_metre = deg_to_rad(p.real("roll_per_m_deg"));
     radius_ = p.real("ball_radius");
@@ -322,6 +329,7 @@ class LearnedStrokeNode final : public Node {
     if (reach_) {
       ctx.report("reach_moved", reach_moved_);
       ctx.report("reach_unreachable", reach_unreachable_);
+      ctx.report("late_misses_not_learned", late_misses_discarded_);
     }
     ctx.report("unknown_outcomes", s.unknown_outcomes);
     ctx.report("dropped_transitions", s.dropped);
@@ -429,9 +437,17 @@ class LearnedStrokeNode final : public Node {
         reach_delay_[flight] = d;
         while (reach_delay_.size() > 64) reach_delay_.erase(reach_delay_.begin());
       }
+      record_reach(flight, true);
       return;
     }
     ++reach_unreachable_;
+    record_reach(flight, false);
+  }
+
+  // The planner's verdict on the flight's last published stroke (reach_check).
+  void record_reach(std::int64_t flight, bool reachable) {
+    reach_ok_[flight] = reachable;
+    while (reach_ok_.size() > 256) reach_ok_.erase(reach_ok_.begin());
   }
 
   void on_outcome(NodeContext& ctx, const msg::StrokeOutcome& o) {
@@ -442,10 +458,16 @@ class LearnedStrokeNode final : public Node {
         ++extrapolated_;
       }
     }
-    if (!o.hit && !miss_is_failure_) {
-      online_->discard(o.flight);  // counted, not learned
-      goals_.erase(o.flight);
-      return;
+    if (!o.hit) {
+      // A miss of a stroke the planner's check passed is the robot's lateness, not the action's.
+      const auto verdict = reach_ok_.find(o.flight);
+      const bool late_miss = reach_ && verdict != reach_ok_.end() && verdict->second;
+      if (!miss_is_failure_ || (late_miss && !late_miss_is_failure_)) {
+        online_->discard(o.flight);  // counted, not learned
+        goals_.erase(o.flight);
+        if (late_miss) ++late_misses_discarded_;
+        return;
+      }
     }
     const GoalVector referee_goal = o.target;
     const bool use_goal = referee_goals_ && referee_goal.allFinite() && referee_goal.x() > 1.37;
@@ -479,7 +501,9 @@ class LearnedStrokeNode final : public Node {
   domain::JointVector ready_q_ = domain::JointVector::Zero();
   double reach_step_ = 0.02, max_reach_delay_ = 0.1;
   std::map<std::int64_t, double> reach_delay_;  // flight -> the delay chosen before the hold
-  std::int64_t reach_moved_ = 0, reach_unreachable_ = 0;
+  std::int64_t reach_moved_ = 0, reach_unreachable_ = 0, late_misses_discarded_ = 0;
+  std::map<std::int64_t, bool> reach_ok_;  // flight -> its last stroke passed the planner's check
+  bool late_miss_is_failure_ = true;
   std::string save_path_, mode_text_;
   struct FlightInfo {
     GoalVector goal;
