@@ -418,8 +418,8 @@ class LearnedStrokeNode final : public Node {
   // stroke of the last one tried (refused by the planner, learned as a failure) or of `from`.
   void choose_hitting_point(std::int64_t flight, bool hold, const msg::PredictedTrajectory& pred, const LaterHit& from,
                             msg::PredictedTrajectory* at, Suggestion* s) {
-    const auto locked = reach_delay_.find(flight);
-    const double start = hold && locked != reach_delay_.end() ? locked->second : 0.0;
+    const auto known = reach_choices_.find(flight);
+    const double start = hold && known != reach_choices_.end() && known->second.delay ? *known->second.delay : 0.0;
     int suggestions = 0;
     for (double d = start; d <= max_reach_delay_ + 1e-9 && suggestions < 3; d += reach_step_) {
       const LaterHit candidate = d > 0 ? LaterHit{flight_state_after(from.state, d, later_), from.delay + d} : from;
@@ -433,21 +433,23 @@ class LearnedStrokeNode final : public Node {
         if (!reachable(there, s->action)) continue;
         ++reach_moved_;
       }
-      if (!hold) {
-        reach_delay_[flight] = d;
-        while (reach_delay_.size() > 64) reach_delay_.erase(reach_delay_.begin());
-      }
-      record_reach(flight, true);
+      if (!hold) reach_flight(flight).delay = d;
+      reach_flight(flight).passed = true;
       return;
     }
     ++reach_unreachable_;
-    record_reach(flight, false);
+    reach_flight(flight).passed = false;
   }
 
-  // The planner's verdict on the flight's last published stroke (reach_check).
-  void record_reach(std::int64_t flight, bool reachable) {
-    reach_ok_[flight] = reachable;
-    while (reach_ok_.size() > 256) reach_ok_.erase(reach_ok_.begin());
+  // reach_check, per flight: the delay chosen before the hold, and whether the last published
+  // stroke passed the planner's check.
+  struct ReachChoice {
+    std::optional<double> delay;
+    bool passed = false;
+  };
+  ReachChoice& reach_flight(std::int64_t flight) {
+    while (reach_choices_.size() > 256) reach_choices_.erase(reach_choices_.begin());
+    return reach_choices_[flight];
   }
 
   void on_outcome(NodeContext& ctx, const msg::StrokeOutcome& o) {
@@ -460,8 +462,8 @@ class LearnedStrokeNode final : public Node {
     }
     if (!o.hit) {
       // A miss of a stroke the planner's check passed is the robot's lateness, not the action's.
-      const auto verdict = reach_ok_.find(o.flight);
-      const bool late_miss = reach_ && verdict != reach_ok_.end() && verdict->second;
+      const auto verdict = reach_choices_.find(o.flight);
+      const bool late_miss = reach_ && verdict != reach_choices_.end() && verdict->second.passed;
       if (!miss_is_failure_ || (late_miss && !late_miss_is_failure_)) {
         online_->discard(o.flight);  // counted, not learned
         goals_.erase(o.flight);
@@ -500,9 +502,8 @@ class LearnedStrokeNode final : public Node {
   std::unique_ptr<robot::MotionPlanner> reach_;
   domain::JointVector ready_q_ = domain::JointVector::Zero();
   double reach_step_ = 0.02, max_reach_delay_ = 0.1;
-  std::map<std::int64_t, double> reach_delay_;  // flight -> the delay chosen before the hold
+  std::map<std::int64_t, ReachChoice> reach_choices_;
   std::int64_t reach_moved_ = 0, reach_unreachable_ = 0, late_misses_discarded_ = 0;
-  std::map<std::int64_t, bool> reach_ok_;  // flight -> its last stroke passed the planner's check
   bool late_miss_is_failure_ = true;
   std::string save_path_, mode_text_;
   struct FlightInfo {
