@@ -222,8 +222,9 @@ TEST(SimRally, CamerasGraphValidates) {
 
 // The drills (issue 7 item 5): every graphs/drill_*.yaml (and the graphs/drill_common.yaml they
 // extend) validates, and a short serve drill plays its strokes with the learned stroke, meets low
-// rising balls later (min_hit_height 0.14 m) and stops at the stroke count, safely.
-TEST(SimRally, DrillGraphsValidateAndAShortServeDrillPlays) {
+// rising balls later (min_hit_height 0.14 m) and stops at the stroke count, safely; its
+// opponent serves the same (backspin) serve every ball.
+TEST(SimRally, DrillGraphsValidateAndAShortServeDrillPlaysTheSameServe) {
   int graphs = 0;
   for (const auto& e : fs::directory_iterator(std::string(TOPSPIN_SOURCE_DIR) + "/graphs")) {
     const std::string name = e.path().filename().string();
@@ -249,6 +250,16 @@ TEST(SimRally, DrillGraphsValidateAndAShortServeDrillPlays) {
   EXPECT_EQ(r.summary["robot"]["missed_cycles"], 0);
   EXPECT_EQ(r.summary["robot"]["refused_setpoints"], 0);
   expect_safe(r.summary);
+  // "The human always plays the same serve" (ch. 4.4): every stroke answered a backspin serve.
+  std::ifstream csv(private_dir() / "drill_serve_outcomes.csv");
+  std::string line;
+  int rows = 0, backspin_serves = 0;
+  for (std::getline(csv, line); std::getline(csv, line);) {
+    ++rows;
+    if (line.find("\"\"incoming\"\":\"\"serve:serve:backspin\"\"") != std::string::npos) ++backspin_serves;
+  }
+  EXPECT_EQ(rows, 8);
+  EXPECT_EQ(backspin_serves, rows);
 }
 
 }  // namespace

@@ -8,7 +8,8 @@
 // (kRallyStroke, "<drill>:stroke<k>:<spin>"), or a miss.
 //
 // Drills (robot goals in brackets, see drill_goals(); the human's placement on the robot's half):
-//  - kServe:  the same backhand serve every ball, no rally (robot's goal [2.0, 0]).
+//  - kServe:  serves only, no rally (robot's goal [2.0, 0]); the paper's "same serve every
+//             ball" is topspin_probability 0 or 1 (graphs/drill_serve.yaml: backspin).
 //  - kIPlay:  serve, then the rally goes along the middle line: the human places every ball
 //             at (depth, 0) ([2.4, 0]).
 //  - kVPlay:  serve, then the human alternates between the robot's left and right
