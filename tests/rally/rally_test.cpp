@@ -77,6 +77,15 @@ RallyRun run_rally(double duration, const std::vector<std::string>& overrides, c
   return r;
 }
 
+// The data rows (header skipped) of the outcomes file run_rally() wrote for `tag`.
+std::vector<std::string> outcome_rows(const std::string& tag) {
+  std::ifstream csv(private_dir() / (tag + "_outcomes.csv"));
+  std::vector<std::string> rows;
+  std::string line;
+  for (std::getline(csv, line); std::getline(csv, line);) rows.push_back(line);
+  return rows;
+}
+
 const std::vector<std::string> kRsiFreePort = {"nodes.robot.params.listen_port=0"};
 
 void print(const char* what, const Json& s) {
@@ -114,13 +123,11 @@ TEST(SimRally, ReturnsTopspinAndBackspinSafely) {
   EXPECT_GE(w["longest_rally"].get<int>(), 5);
   EXPECT_LT(w["error_to_target_median_mm"].get<double>(), 600.0);
   // Both spins were played and returned.
-  std::ifstream csv(private_dir() / "main_outcomes.csv");
-  std::string line;
   int top = 0, back = 0;
-  while (std::getline(csv, line)) {
-    if (line.find("returned\"\"") == std::string::npos) continue;
-    if (line.find(":topspin") != std::string::npos) ++top;
-    if (line.find(":backspin") != std::string::npos) ++back;
+  for (const std::string& row : outcome_rows("main")) {
+    if (row.find("returned\"\"") == std::string::npos) continue;
+    if (row.find(":topspin") != std::string::npos) ++top;
+    if (row.find(":backspin") != std::string::npos) ++back;
   }
   EXPECT_GE(top, 3);
   EXPECT_GE(back, 3);
@@ -251,15 +258,10 @@ TEST(SimRally, DrillGraphsValidateAndAShortServeDrillPlaysTheSameServe) {
   EXPECT_EQ(r.summary["robot"]["refused_setpoints"], 0);
   expect_safe(r.summary);
   // "The human always plays the same serve" (ch. 4.4): every stroke answered a backspin serve.
-  std::ifstream csv(private_dir() / "drill_serve_outcomes.csv");
-  std::string line;
-  int rows = 0, backspin_serves = 0;
-  for (std::getline(csv, line); std::getline(csv, line);) {
-    ++rows;
-    if (line.find("\"\"incoming\"\":\"\"serve:serve:backspin\"\"") != std::string::npos) ++backspin_serves;
-  }
-  EXPECT_EQ(rows, 8);
-  EXPECT_EQ(backspin_serves, rows);
+  const std::vector<std::string> rows = outcome_rows("drill_serve");
+  EXPECT_EQ(rows.size(), 8u);
+  for (const std::string& row : rows)
+    EXPECT_NE(row.find("\"\"incoming\"\":\"\"serve:serve:backspin\"\""), std::string::npos) << row;
 }
 
 }  // namespace
