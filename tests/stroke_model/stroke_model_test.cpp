@@ -160,6 +160,40 @@ TEST(ModelStroke, ALowRisingBallIsMetLaterWhereItIsHigher) {
   EXPECT_GT(s.state(5), -0.1);
 }
 
+// min_hit_height_band: within a flight the choice between the plane and the later point is
+// kept while the ball's height at the plane wavers inside the band (the serve drill's balls near
+// their apex flipped between x = 0.28 and 0.12 m from one prediction to the next).
+TEST(ModelStroke, TheBandKeepsAFlightsChoiceBetweenThePlaneAndTheLaterPoint) {
+  policy::ModelStrokeOptions o;
+  o.min_hit_height = 0.14;
+  auto at_height = [](double z, double vz) {
+    policy::StateVector s = rally_ball(vz, -100);
+    s(2) = z;
+    return s;
+  };
+  const policy::StateVector just_low = at_height(0.135, 0.8);
+  const double delay = policy::later_hit(just_low, o).delay;
+  ASSERT_GT(delay, 0.0);
+  EXPECT_EQ(policy::later_hit(just_low, o, 0.0).delay, delay);  // no band: the previous choice is ignored
+  o.min_hit_height_band = 0.02;
+  EXPECT_EQ(policy::later_hit(just_low, o).delay, delay);       // the flight's first prediction
+  EXPECT_EQ(policy::later_hit(just_low, o, 0.0).delay, 0.0);    // was met at the plane: stays there
+  EXPECT_EQ(policy::later_hit(just_low, o, delay).delay, delay);
+  EXPECT_GT(policy::later_hit(at_height(0.115, 0.8), o, 0.0).delay, 0.0);  // below the band: moves later
+  const policy::StateVector just_high = at_height(0.15, 0.8);
+  EXPECT_EQ(policy::later_hit(just_high, o).delay, 0.0);
+  const policy::LaterHit kept = policy::later_hit(just_high, o, 0.03);  // was met later: keeps its delay
+  EXPECT_EQ(kept.delay, 0.03);
+  const policy::StateVector there = policy::flight_state_after(just_high, 0.03, o);
+  EXPECT_TRUE(kept.state.isApprox(there)) << kept.state.transpose();
+  EXPECT_LT(kept.state(0), just_high(0) - 0.1);
+  EXPECT_EQ(policy::later_hit(at_height(0.165, 0.8), o, 0.03).delay, 0.0);  // above the band: the plane
+  EXPECT_EQ(policy::later_hit(at_height(0.15, -0.3), o, 0.03).delay, 0.0);  // falling: later is lower
+  policy::ModelStrokeOptions bad = o;
+  bad.min_hit_height_band = 0.3;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
 TEST(ModelStroke, NonFiniteStateIsRefusedWithAReason) {
   policy::StateVector s = rally_ball(1.0, -100);
   s(4) = std::nan("");

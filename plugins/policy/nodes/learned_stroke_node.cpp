@@ -9,8 +9,8 @@
 //             noise; for the closed loop: base (the heuristic stroke as the policy's origin, the
 //             learner's actions residuals on it), commit_before_hit (hold the action the robot
 //             executes), referee_goals, state_clip_sigma, state_components, extrapolate_out,
-//             min_hit_height / max_hit_delay (policy/ModelStroke's later hit of a low rising ball,
-//             for every base), reach_check / reach_step / max_reach_delay with the robot model
+//             min_hit_height / max_hit_delay / min_hit_height_band (policy/ModelStroke's later hit
+//             of a low rising ball, for every base, kept steady within a flight), reach_check / reach_step / max_reach_delay with the robot model
 //             parameters (the planner's: a stroke robot/MotionPlanner would refuse is met later
 //             along the flight where it passes), late_miss_is_failure (a miss of a stroke that
 //             passed that check is the robot's lateness: learned or not) (docs/learning.md
@@ -156,6 +156,9 @@ class LearnedStrokeNode final : public Node {
                         "this high; the learner sees the state there (0: off)."))
         .param(ParamSpec::real("max_hit_delay", ModelStrokeOptions{}.max_hit_delay).unit("s").range(0, 0.3)
                    .doc("At most this long after the plane crossing."))
+        .param(ParamSpec::real("min_hit_height_band", 0.0).unit("m").range(0, 0.2)
+                   .doc("Hysteresis of min_hit_height within a flight (ModelStrokeOptions::min_hit_height_band): a ball "
+                        "met later stays met later until it is this much higher at the plane, and the other way round."))
         .param(ParamSpec::boolean("reach_check", false)
                    .doc("Check each stroke as robot/MotionPlanner will (inverse kinematics, joint bounds, collisions, joint "
                         "velocities at the hit; the robot model parameters below must be the planner's). A stroke it would "
@@ -243,6 +246,7 @@ class LearnedStrokeNode final : public Node {
     model.rubber.radius = radius_;
     model.min_hit_height = p.real("min_hit_height");
     model.max_hit_delay = p.real("max_hit_delay");
+    model.min_hit_height_band = p.real("min_hit_height_band");
     {
       GoalVector mean = GoalVector::Zero();
       for (const auto& g : ol.goals) mean += g;
@@ -369,10 +373,6 @@ class LearnedStrokeNode final : public Node {
       ctx.publish(kTarget, stamp, invalid_stroke_target(pred, why));
       return;
     }
-    const LaterHit later = later_hit(*plane_state, later_);
-    const msg::PredictedTrajectory at = moved_to_later_hit(pred, later);
-    if (later.delay > 0) ++later_hits_;
-    const StateVector& state = later.state;
     std::int64_t flight = pred.flight;
     if (flight < 0) {
       // Without a flight id, a new stroke starts when the hitting time moves by more than 0.2 s.
@@ -383,6 +383,10 @@ class LearnedStrokeNode final : public Node {
       last_synthetic_time_ = pred.hitting_time;
       flight = synthetic_flight_;
     }
+    const LaterHit later = steady_later_hit(flight, *plane_state);
+    const msg::PredictedTrajectory at = moved_to_later_hit(pred, later);
+    if (later.delay > 0) ++later_hits_;
+    const StateVector& state = later.state;
     const auto t0 = std::chrono::steady_clock::now();
     const bool hold = commit_ > 0 && (at.hitting_time - stamp).to_seconds() < commit_;
     Suggestion s = online_->suggest(flight, state, hold);
@@ -396,6 +400,14 @@ class LearnedStrokeNode final : public Node {
     std::snprintf(note, sizeof(note), "%s: %s, goal (%.2f, %.2f)", s.warmup ? "warm-up" : "policy", format_action(a).c_str(),
                   s.goal.x(), s.goal.y());
     ctx.publish(kTarget, stamp, make_stroke_target(hit_at, a, roll_.at(hit_at.hitting_point.y()), radius_, note));
+  }
+
+  // The min_hit_height rule, kept steady within the flight (min_hit_height_band).
+  LaterHit steady_later_hit(std::int64_t flight, const StateVector& plane_state) {
+    std::optional<double>& previous = flight_choices(flight).later_delay;
+    const LaterHit later = later_hit(plane_state, later_, previous);
+    previous = later.delay;
+    return later;
   }
 
   // Would robot/MotionPlanner accept the stroke `action` at the prediction's hitting point? Its
@@ -418,8 +430,8 @@ class LearnedStrokeNode final : public Node {
   // stroke of the last one tried (refused by the planner, learned as a failure) or of `from`.
   void choose_hitting_point(std::int64_t flight, bool hold, const msg::PredictedTrajectory& pred, const LaterHit& from,
                             msg::PredictedTrajectory* at, Suggestion* s) {
-    const auto known = reach_choices_.find(flight);
-    const double start = hold && known != reach_choices_.end() && known->second.delay ? *known->second.delay : 0.0;
+    const auto known = choices_.find(flight);
+    const double start = hold && known != choices_.end() && known->second.reach_delay ? *known->second.reach_delay : 0.0;
     int suggestions = 0;
     for (double d = start; d <= max_reach_delay_ + 1e-9 && suggestions < 3; d += reach_step_) {
       const LaterHit candidate = d > 0 ? LaterHit{flight_state_after(from.state, d, later_), from.delay + d} : from;
@@ -433,23 +445,24 @@ class LearnedStrokeNode final : public Node {
         if (!reachable(there, s->action)) continue;
         ++reach_moved_;
       }
-      if (!hold) reach_flight(flight).delay = d;
-      reach_flight(flight).passed = true;
+      if (!hold) flight_choices(flight).reach_delay = d;
+      flight_choices(flight).passed = true;
       return;
     }
     ++reach_unreachable_;
-    reach_flight(flight).passed = false;
+    flight_choices(flight).passed = false;
   }
 
-  // reach_check, per flight: the delay chosen before the hold, and whether the last published
-  // stroke passed the planner's check.
-  struct ReachChoice {
-    std::optional<double> delay;
+  // Per flight: the min_hit_height delay chosen last; with reach_check, the delay chosen before
+  // the hold and whether the last published stroke passed the planner's check.
+  struct FlightChoices {
+    std::optional<double> later_delay;
+    std::optional<double> reach_delay;
     bool passed = false;
   };
-  ReachChoice& reach_flight(std::int64_t flight) {
-    while (reach_choices_.size() > 256) reach_choices_.erase(reach_choices_.begin());
-    return reach_choices_[flight];
+  FlightChoices& flight_choices(std::int64_t flight) {
+    while (choices_.size() > 256) choices_.erase(choices_.begin());
+    return choices_[flight];
   }
 
   void on_outcome(NodeContext& ctx, const msg::StrokeOutcome& o) {
@@ -462,8 +475,8 @@ class LearnedStrokeNode final : public Node {
     }
     if (!o.hit) {
       // A miss of a stroke the planner's check passed is the robot's lateness, not the action's.
-      const auto verdict = reach_choices_.find(o.flight);
-      const bool late_miss = reach_ && verdict != reach_choices_.end() && verdict->second.passed;
+      const auto verdict = choices_.find(o.flight);
+      const bool late_miss = reach_ && verdict != choices_.end() && verdict->second.passed;
       if (!miss_is_failure_ || (late_miss && !late_miss_is_failure_)) {
         online_->discard(o.flight);  // counted, not learned
         goals_.erase(o.flight);
@@ -502,7 +515,7 @@ class LearnedStrokeNode final : public Node {
   std::unique_ptr<robot::MotionPlanner> reach_;
   domain::JointVector ready_q_ = domain::JointVector::Zero();
   double reach_step_ = 0.02, max_reach_delay_ = 0.1;
-  std::map<std::int64_t, ReachChoice> reach_choices_;
+  std::map<std::int64_t, FlightChoices> choices_;
   std::int64_t reach_moved_ = 0, reach_unreachable_ = 0, late_misses_discarded_ = 0;
   bool late_miss_is_failure_ = true;
   std::string save_path_, mode_text_;

@@ -9,7 +9,8 @@
 //             rubber_min_restitution, rubber_friction, rubber_tangential_restitution); the flight
 //             constants k_d, k_m, gravity (the estimator's calibrated values); net_clearance;
 //             yaw/pitch ranges; roll; min_hit_height, max_hit_delay (a low rising ball is met
-//             later along its flight, where it is higher: the target's time and point move).
+//             later along its flight, where it is higher: the target's time and point move),
+//             min_hit_height_band (that choice kept steady within a flight).
 // The model is as good as its calibration: docs/rally.md measures it with the simulated rubber's
 // values and with deliberately wrong ones.
 #include <topspin/plugin.h>
@@ -62,6 +63,9 @@ class ModelStrokeNode final : public Node {
                         "flight, where it is this high (0: off)."))
         .param(ParamSpec::real("max_hit_delay", d.max_hit_delay).unit("s").range(0, 0.3)
                    .doc("At most this long after the plane crossing."))
+        .param(ParamSpec::real("min_hit_height_band", d.min_hit_height_band).unit("m").range(0, 0.2)
+                   .doc("Hysteresis of min_hit_height within a flight: a ball met later stays met later until it is this "
+                        "much higher at the plane, and the other way round (0: every prediction decides anew)."))
         .param(ParamSpec::real("ball_radius", 0.02).unit("m").range(0.0, 0.05)
                    .doc("Racket centre = hitting point - radius * face normal."));
   }
@@ -89,10 +93,15 @@ class ModelStrokeNode final : public Node {
     o_.roll.per_metre = deg_to_rad(p.real("roll_per_m_deg"));
     o_.min_hit_height = p.real("min_hit_height");
     o_.max_hit_delay = p.real("max_hit_delay");
+    o_.min_hit_height_band = p.real("min_hit_height_band");
     radius_ = p.real("ball_radius");
     validate_for_node(o_, ctx);
     auto stroke = [this](const msg::PredictedTrajectory& pred, const StateVector& state) {
-      const LaterHit later = later_hit(state, o_);
+      const std::optional<double> previous =
+          pred.flight >= 0 && pred.flight == later_flight_ ? std::optional<double>(later_delay_) : std::nullopt;
+      const LaterHit later = later_hit(state, o_, previous);
+      later_flight_ = pred.flight;
+      later_delay_ = later.delay;
       const msg::PredictedTrajectory at = moved_to_later_hit(pred, later);
       if (later.delay > 0) ++later_hits_;
       const ModelStrokeResult m = model_stroke(later.state, o_);
@@ -128,6 +137,8 @@ class ModelStrokeNode final : public Node {
   double error_sum_ = 0;
   StrokeCounters counters_;
   std::int64_t solved_ = 0, unsolved_ = 0, later_hits_ = 0;
+  std::int64_t later_flight_ = -1;  // the flight of the last later_hit choice, and its delay
+  double later_delay_ = 0;
 };
 
 }  // namespace

@@ -54,9 +54,13 @@ void ModelStrokeOptions::validate() const {
   need(std::isfinite(roll.offset) && std::isfinite(roll.per_metre), "roll must be finite");
   need(std::isfinite(min_hit_height) && min_hit_height >= 0 && min_hit_height < 1, "min_hit_height must be in [0, 1) m");
   need(std::isfinite(max_hit_delay) && max_hit_delay >= 0 && max_hit_delay <= 0.3, "max_hit_delay must be in [0, 0.3] s");
+  need(std::isfinite(min_hit_height_band) && min_hit_height_band >= 0 && min_hit_height_band <= 0.2,
+       "min_hit_height_band must be in [0, 0.2] m");
 }
 
-LaterHit later_hit(const StateVector& state, const ModelStrokeOptions& o) {
+namespace {
+
+LaterHit first_high_enough_point(const StateVector& state, const ModelStrokeOptions& o) {
   LaterHit out;
   out.state = state;
   if (!state.allFinite() || o.min_hit_height <= 0 || state(2) >= o.min_hit_height || state(5) <= 0) return out;
@@ -72,6 +76,19 @@ LaterHit later_hit(const StateVector& state, const ModelStrokeOptions& o) {
   }
   out.state << b.position, b.velocity, b.spin;
   return out;
+}
+
+}  // namespace
+
+LaterHit later_hit(const StateVector& state, const ModelStrokeOptions& o, std::optional<double> previous_delay) {
+  const LaterHit now = first_high_enough_point(state, o);
+  if (!(o.min_hit_height_band > 0) || !previous_delay || !state.allFinite()) return now;
+  const double height = state(2);
+  if (*previous_delay > 0 && now.delay == 0 && state(5) > 0 && height < o.min_hit_height + o.min_hit_height_band)
+    return LaterHit{flight_state_after(state, *previous_delay, o), *previous_delay};
+  if (*previous_delay == 0 && now.delay > 0 && height >= o.min_hit_height - o.min_hit_height_band)
+    return LaterHit{state, 0.0};
+  return now;
 }
 
 StateVector flight_state_after(const StateVector& state, double delay, const ModelStrokeOptions& o) {

@@ -29,6 +29,7 @@
 // Bad input: a non-finite state gives ok = false with a reason; angles stay inside the ranges.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -76,6 +77,13 @@ struct ModelStrokeOptions {
   // 0.06 s.
   double min_hit_height = 0.0;
   double max_hit_delay = 0.06;
+  // Hysteresis of that choice within one flight [m], in [0, 0.2]: a stroke met later stays that
+  // much later until the ball's height at the plane reaches min_hit_height + band; one met at the
+  // plane moves later only below min_hit_height - band (later_hit's previous_delay). Why: a ball
+  // near its apex at the plane flips between the plane and a point 0.1-0.2 m nearer the robot as
+  // the prediction's height wavers around min_hit_height, and each flip gives the robot a new
+  // trajectory (serve drill: the strokes that ended late and in the net). Default 0 (off).
+  double min_hit_height_band = 0.0;
   // Throws std::invalid_argument naming the field.
   void validate() const;
 };
@@ -105,11 +113,15 @@ ModelStrokeResult model_stroke(const StateVector& state, const ModelStrokeOption
 
 // The hitting state by the min_hit_height rule: `state` itself (delay 0) if the ball is high
 // enough, falling, or the rule is off; else the ball `delay` seconds later by the flight model.
+// previous_delay: the delay of the same flight's stroke at its previous prediction, if any; with
+// min_hit_height_band > 0 the choice between the plane and a later point is kept inside the band
+// (a kept later point keeps its previous delay).
 struct LaterHit {
   StateVector state = StateVector::Zero();
   double delay = 0;  // s after the plane crossing
 };
-LaterHit later_hit(const StateVector& state, const ModelStrokeOptions& options);
+LaterHit later_hit(const StateVector& state, const ModelStrokeOptions& options,
+                   std::optional<double> previous_delay = std::nullopt);
 
 // The ball `delay` seconds after `state` by the options' flight model (RK4 steps of
 // options.step, no bounce); not finite if the integration is not.
