@@ -10,11 +10,11 @@
 //             learner's actions residuals on it), commit_before_hit (hold the action the robot
 //             executes), referee_goals, state_clip_sigma, state_components, extrapolate_out,
 //             min_hit_height / max_hit_delay / min_hit_height_band (policy/ModelStroke's later hit
-//             of a low rising ball, for every base, kept steady within a flight), reach_check / reach_step / max_reach_delay with the robot model
-//             parameters (the planner's: a stroke robot/MotionPlanner would refuse is met later
-//             along the flight where it passes), late_miss_is_failure (a miss of a stroke that
-//             passed that check is the robot's lateness: learned or not) (docs/learning.md
-//             section 11).
+//             of a low rising ball, for every base, kept steady within a flight), reach_check /
+//             reach_step / max_reach_delay with the robot model parameters (the planner's: a
+//             stroke robot/MotionPlanner would refuse is met later along the flight where it
+//             passes), late_miss_is_failure (a miss of a stroke that passed that check is the
+//             robot's lateness: learned or not) (docs/learning.md section 11).
 // A drill is "the rally graph with policy/LearnedStroke and a goal schedule": goals [2.0, 0]
 // for serve, [2.4, 0] for I-/V-play and the ball machine, [2.2, -0.3, 2.2, 0.3] for X-play.
 // Training: synchronous in virtual time (deterministic; the clock stands still meanwhile),
@@ -156,7 +156,7 @@ class LearnedStrokeNode final : public Node {
                         "this high; the learner sees the state there (0: off)."))
         .param(ParamSpec::real("max_hit_delay", ModelStrokeOptions{}.max_hit_delay).unit("s").range(0, 0.3)
                    .doc("At most this long after the plane crossing."))
-        .param(ParamSpec::real("min_hit_height_band", 0.0).unit("m").range(0, 0.2)
+        .param(ParamSpec::real("min_hit_height_band", ModelStrokeOptions{}.min_hit_height_band).unit("m").range(0, 0.2)
                    .doc("Hysteresis of min_hit_height within a flight (ModelStrokeOptions::min_hit_height_band): a ball "
                         "met later stays met later until it is this much higher at the plane, and the other way round."))
         .param(ParamSpec::boolean("reach_check", false)
