@@ -1,8 +1,8 @@
 // The policy plugin's nodes in graphs (plugin loaded from the build): policy/LearnedStroke
 // learning online against policy/OneStepWorld in virtual time (deterministic), saving and
 // frozen reloading, refusal of corrupt and mismatched policies, late misses of reachable strokes
-// not learned when asked, refused strokes learned as
-// failures, background training in real time, and policy/HeuristicStroke.
+// not learned when asked, refused strokes learned as failures, background training in real
+// time, and policy/HeuristicStroke.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
