@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -54,6 +55,15 @@ std::string chain_yaml(const std::string& type, const std::string& script, const
     y += "  - {from: spin.spin, to: est.spin}\n";
   }
   return y;
+}
+
+// A scripted observation source feeding estimation/MagnusSpin alone.
+std::string spin_source_yaml(const std::string& script, const std::string& spin_params) {
+  return "settings: {clock: virtual, seed: 1}\nnodes:\n"
+         "  src: {type: test/ObservationPlayer, params: {script: " + script + "}}\n"
+         "  spin: {type: estimation/MagnusSpin, params: " + spin_params + "}\n"
+         "  sink: {type: core/NullSink}\n"
+         "edges:\n  - {from: src.observations, to: spin.observations}\n  - {from: spin.spin, to: sink.in}\n";
 }
 
 TEST(EstimatorNodes, FourEstimatorsBehindTheSamePortsSwitchedByTypeOnly) {
@@ -254,13 +264,8 @@ TEST(EstimatorNodes, MagnusSpinCarriesItsFitThroughTheChosenBounceModelUntilACon
     double lowest_post_fit_confidence = 2;
   };
   auto run = [&](const std::string& params) {
-    const std::string y = "settings: {clock: virtual, seed: 1}\nnodes:\n"
-                          "  src: {type: test/ObservationPlayer, params: {script: carry}}\n"
-                          "  spin: {type: estimation/MagnusSpin, params: " + params + "}\n"
-                          "  sink: {type: core/NullSink}\n"
-                          "edges:\n  - {from: src.observations, to: spin.observations}\n  - {from: spin.spin, to: sink.in}\n";
     Captured cap;
-    const RunResult r = run_yaml(y, &cap);
+    const RunResult r = run_yaml(spin_source_yaml("carry", params), &cap);
     EXPECT_TRUE(r.ok) << r.error;
     Run out;
     for (const auto& [t, e] : cap.of<msg::SpinEstimate>("spin.spin")) {
@@ -294,6 +299,95 @@ TEST(EstimatorNodes, MagnusSpinCarriesItsFitThroughTheChosenBounceModelUntilACon
   EXPECT_GT(confident.held_against_fit, 0);
   EXPECT_GT(confident.carried, friction.carried);
   if (confident.post_fits > 0) EXPECT_GE(confident.lowest_post_fit_confidence, confident.carried_confidence);
+}
+
+// The expected spin (expect_from_flights): an approaching flight's opening segment starts with
+// the mean of the recent approaching flights' opening fits, with a confidence from their spread,
+// and keeps it until a fit at least as confident; flights moving away neither get nor feed it;
+// fewer than 3 recorded flights give none; an opponent who varies gives a low confidence.
+TEST(EstimatorNodes, MagnusSpinExpectsTheRecentFlightsOpeningSpinUntilAFitIsAsConfident) {
+  struct Flight {
+    std::int64_t id;
+    bool approaching;
+    Eigen::Vector3d spin;
+  };
+  auto script = [](const std::vector<Flight>& flights) {
+    std::vector<ScriptedObservation> all;
+    double t0 = 0.1;
+    for (const Flight& f : flights) {
+      // A receding flight is an incoming one mirrored at x = 1.37 m (spin (w_x, -w_y, -w_z)).
+      const Eigen::Vector3d w = f.approaching ? f.spin : Eigen::Vector3d(f.spin.x(), -f.spin.y(), -f.spin.z());
+      SyntheticFlight sf = synthetic_flight(incoming(w, t0), 0.002, 100 + static_cast<std::uint64_t>(f.id), 150.0, f.id);
+      if (!f.approaching)
+        for (auto& o : sf.observations) o.position.x() = 2.74 - o.position.x();
+      all.insert(all.end(), sf.observations.begin(), sf.observations.end());
+      t0 = all.back().t + 1.0;
+    }
+    return all;
+  };
+  struct Seen {
+    std::map<std::int64_t, int> expected;           // per flight: published expected estimates
+    std::map<std::int64_t, int> expected_before_fit;  // ... at fewer observations than a fit needs
+    std::map<std::int64_t, Eigen::Vector3d> first_expected;
+    std::map<std::int64_t, double> confidence;
+    int fits_below_expectation = 0;  // opening-segment fits published while less confident than it
+    std::int64_t counted = 0;
+  };
+  auto run = [&](const std::string& name, const std::vector<Flight>& flights, const std::string& params) {
+    scripts()[name] = script(flights);
+    Captured cap;
+    const RunResult r = run_yaml(spin_source_yaml(name, params), &cap);
+    EXPECT_TRUE(r.ok) << r.error;
+    Seen out;
+    std::map<std::int64_t, int> count;
+    for (const auto& [t, e] : cap.of<msg::SpinEstimate>("spin.spin")) {
+      const int n = ++count[e.flight];
+      if (e.valid && e.note.rfind("expected", 0) == 0) {
+        if (out.expected[e.flight]++ == 0) {
+          out.first_expected[e.flight] = e.spin;
+          out.confidence[e.flight] = e.confidence;
+        }
+        out.expected_before_fit[e.flight] += n < 12;  // min_observations
+      } else if (e.valid && e.note.rfind("magnus fit", 0) == 0 && out.confidence.count(e.flight) &&
+                 e.confidence < out.confidence[e.flight]) {
+        ++out.fits_below_expectation;
+      }
+    }
+    if (r.ok && r.summary.at("spin").contains("expected_from_flights"))
+      out.counted = r.summary.at("spin").at("expected_from_flights").get<std::int64_t>();
+    return out;
+  };
+  const Eigen::Vector3d topspin(0, -150, 0), backspin(0, 150, 0);
+  // Flights 1-3 (approaching, topspin) and 10 (moving away, backspin) before the test flights.
+  std::vector<Flight> same = {{1, true, topspin}, {2, true, topspin}, {10, false, backspin}, {3, true, topspin},
+                              {4, true, topspin}, {11, false, backspin}, {5, true, topspin}};
+  const Seen s = run("expect_same", same, "{expect_from_flights: 10}");
+  for (std::int64_t id : {1, 2, 3, 10, 11}) EXPECT_EQ(s.expected.count(id), 0u) << "flight " << id;
+  for (std::int64_t id : {4, 5}) {
+    SCOPED_TRACE(id);
+    ASSERT_GT(s.expected.count(id), 0u);
+    EXPECT_GT(s.expected_before_fit.at(id), 5);  // published long before the flight's own fit
+    // The opening fits of the earlier flights, not the backspin of the receding ones.
+    EXPECT_LT((s.first_expected.at(id) - topspin).norm(), 30.0) << s.first_expected.at(id).transpose();
+    EXPECT_GT(s.confidence.at(id), 0.3);  // alike flights: a small spread
+  }
+  EXPECT_EQ(s.fits_below_expectation, 0);
+  EXPECT_GT(s.counted, 0);
+
+  // An opponent who varies: the same flights with alternating spins; the spread makes the
+  // expectation far less confident, so the flight's own fits take over sooner.
+  std::vector<Flight> varied = same;
+  for (Flight& f : varied)
+    if (f.approaching && f.id % 2 == 0) f.spin = backspin;
+  const Seen v = run("expect_varied", varied, "{expect_from_flights: 10}");
+  ASSERT_GT(v.expected.count(5), 0u);
+  EXPECT_LT(v.confidence.at(5), 0.05);
+  EXPECT_LT(v.expected.at(5), s.expected.at(5));
+
+  // Off (the default): no expected spin at all.
+  const Seen off = run("expect_off", same, "{}");
+  EXPECT_TRUE(off.expected.empty());
+  EXPECT_EQ(off.counted, 0);
 }
 
 TEST(EstimatorNodes, KmOfSpinSourceAndPredictorCancel) {

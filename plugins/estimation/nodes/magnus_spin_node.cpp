@@ -6,8 +6,8 @@
 //   params    min_observations, min_duration, max_observations, spin_prior_stddev,
 //             confidence_scale, max_condition_number, max_spin, max_stddev (plausibility: a fit
 //             above either is published valid=false and counted as `implausible`), accept_ill_conditioned,
-//             carry_through_bounce; the physics group (k_M!), the bounce group and the
-//             segmentation group.
+//             carry_through_bounce, carry_until, expect_from_flights; the physics group (k_M!), the
+//             bounce group and the segmentation group.
 // Per flight segment a cubic is fitted per axis and M w = a solved by least squares
 // (MagnusSpinFitter). The fit divides by k_M: set the SAME k_m here and in the nodes that use
 // the spin (estimators, estimation/Predictor) so that the scaling cancels as the paper says; a
@@ -21,6 +21,14 @@
 // the carried spin. Why: the first post-bounce fits rest on a short arc (12-20 observations) and
 // are near-worthless (closed-loop serves, seed 1: hitting-spin error w_y +78 +- 78 rad/s with
 // them, +2 +- 13 with the carried spin; their confidence 0.00-0.05 against the carried 0.7).
+// Expected spin (expect_from_flights = N > 0): a flight's opening segment (up to its first
+// bounce) that approaches the robot starts with the mean of the last N approaching flights'
+// opening spins (each flight's last fit there), confidence exp(-|their stddev| / confidence_scale),
+// standing in like the carried spin until a fit at least as confident (carry_until). Why: an
+// opponent who plays alike (a ball machine, a drilled serve) is the best guess before this
+// ball's own arc is long enough, and the first fits on 12-20 observations swing by 100 rad/s
+// and more (docs/learning.md section 11); an opponent who varies gives a wide spread, a low
+// confidence, and the first fit takes over. Fewer than 3 recorded flights: no expectation.
 #include <deque>
 
 #include <topspin/plugin.h>
@@ -63,8 +71,11 @@ class MagnusSpinNode final : public Node {
         .param(ParamSpec::boolean("carry_through_bounce", true)
                    .doc("After a bounce, publish the last pre-bounce spin put through the bounce model until a new fit."))
         .param(ParamSpec::choice("carry_until", "confident_fit", {"first_fit", "confident_fit"})
-                   .doc("carry_through_bounce: the carried spin gives way to the first post-bounce fit, or to the first "
-                        "one at least as confident as the carried spin."));
+                   .doc("The carried (or expected) spin gives way to the segment's first fit, or to the first one at "
+                        "least as confident as it."))
+        .param(ParamSpec::integer("expect_from_flights", 0).range(0, 1000)
+                   .doc("An approaching flight's opening segment starts with the mean opening spin of the last this "
+                        "many approaching flights (0 = none; see the header)."));
     add_physics_params(s);
     add_bounce_params(s);
     add_bounce_model_params(s);
@@ -80,12 +91,14 @@ class MagnusSpinNode final : public Node {
     o.max_observations = static_cast<int>(p.integer("max_observations"));
     o.spin_prior_stddev = p.real("spin_prior_stddev");
     o.confidence_scale = p.real("confidence_scale");
+    confidence_scale_ = o.confidence_scale;
     o.max_condition_number = p.real("max_condition_number");
     o.max_spin = p.real("max_spin");
     o.max_stddev = p.real("max_stddev");
     accept_ill_ = p.boolean("accept_ill_conditioned");
     carry_ = p.boolean("carry_through_bounce");
     carry_until_confident_ = p.text("carry_until") == "confident_fit";
+    expect_from_ = static_cast<std::size_t>(p.integer("expect_from_flights"));
     max_obs_ = o.max_observations;
     const auto model = model_from_params(p, ctx.name());
     k_m_ = model.k_m();
@@ -103,6 +116,7 @@ class MagnusSpinNode final : public Node {
     ctx.report("k_m", k_m_);
     ctx.report("estimates", estimates_);
     ctx.report("carried_through_bounce", carried_count_);
+    if (expect_from_ > 0) ctx.report("expected_from_flights", expected_count_);
     ctx.report("no_estimates", no_estimates_);
     ctx.report("rejected", rejected_);
     ctx.report("implausible", implausible_);
@@ -140,11 +154,15 @@ class MagnusSpinNode final : public Node {
     const Observation obs = to_observation(m, stamp);
     if (step.new_flight) {
       ++flights_;
+      end_opening_segment();
+      opening_ = true;
+      expectation_offered_ = false;
       fitter_->reset();
       segment_.clear();
       carried_.reset();
       last_fit_.reset();
     } else if (step.bounce) {
+      end_opening_segment();
       // The spin published last goes through the bounce: the fit, or the carried spin still
       // standing in for the post-bounce fits of an earlier bounce.
       std::optional<std::pair<Eigen::Vector3d, double>> before_bounce;
@@ -160,7 +178,10 @@ class MagnusSpinNode final : public Node {
           before.velocity = poly->velocity(step.segment.bounce_time);
           before.spin = before_bounce->first;
           const domain::BallState after = bounce_.apply(before);
-          if (after.spin.allFinite()) carried_ = std::make_pair(after.spin, before_bounce->second);
+          if (after.spin.allFinite()) {
+            carried_ = std::make_pair(after.spin, before_bounce->second);
+            carried_is_expected_ = false;
+          }
         }
       }
       fitter_->reset();
@@ -169,6 +190,13 @@ class MagnusSpinNode final : public Node {
     }
     segment_.push_back(obs);
     while (static_cast<int>(segment_.size()) > max_obs_) segment_.pop_front();
+    if (opening_ && !expectation_offered_ && !carried_ && approaching()) {
+      expectation_offered_ = true;
+      if (auto e = expectation()) {
+        carried_ = e;
+        carried_is_expected_ = true;
+      }
+    }
     const SpinEstimate fit = fitter_->add(obs);
     const double seconds = timer_.end();
     out.flight = step.flight;
@@ -181,6 +209,7 @@ class MagnusSpinNode final : public Node {
                               fit.warning + " (published as valid=false or the carried spin)");
     }
     const bool fit_ok = usable && fit.spin.allFinite();
+    if (fit_ok && opening_) opening_fit_ = fit.spin;
     const bool fit_wins = fit_ok && (!carried_ || !carry_until_confident_ || fit.confidence >= carried_->second);
     if (fit_wins && carry_until_confident_) carried_.reset();  // from here on the post-bounce fits stand
     if (fit_wins) {
@@ -193,15 +222,19 @@ class MagnusSpinNode final : public Node {
                     fit.observations_used, fit.residual_rms, fit.condition_number);
       out.note = buf + k_m_text();
     } else if (carried_) {
-      ++carried_count_;
+      ++(carried_is_expected_ ? expected_count_ : carried_count_);
       out.valid = true;
       out.spin = carried_->first;
       out.confidence = carried_->second;
       if (fit_ok)
-        std::snprintf(buf, sizeof(buf), "post-bounce fit of %d observations less confident: %.3g", fit.observations_used,
+        std::snprintf(buf, sizeof(buf), "fit of %d observations less confident: %.3g", fit.observations_used,
                       fit.confidence);
-      out.note = "pre-bounce magnus fit carried through the bounce model (" + (fit_ok ? std::string(buf) : fit.warning) +
-                 "); " + k_m_text();
+      const std::string why = fit_ok ? std::string(buf) : fit.warning;
+      out.note = (carried_is_expected_
+                      ? "expected: the mean opening spin of the last " + std::to_string(recent_openings_.size()) +
+                            " approaching flights (" + why + ")"
+                      : "pre-bounce magnus fit carried through the bounce model (" + why + ")") +
+                 "; " + k_m_text();
     } else {
       ++no_estimates_;
       out.valid = false;
@@ -216,7 +249,42 @@ class MagnusSpinNode final : public Node {
   std::deque<Observation> segment_;
   std::optional<SpinEstimate> last_fit_;
   std::optional<std::pair<Eigen::Vector3d, double>> carried_;
+  // The current segment moves toward the robot (-x), by more than noise.
+  bool approaching() const {
+    return segment_.size() >= 2 && segment_.back().position.x() < segment_.front().position.x() - 0.02;
+  }
+  // At the end of a flight's opening segment (its first bounce, or the next flight): record the
+  // segment's last fit when the segment approached the robot.
+  void end_opening_segment() {
+    if (opening_ && opening_fit_ && approaching() && expect_from_ > 0) {
+      recent_openings_.push_back(*opening_fit_);
+      while (recent_openings_.size() > expect_from_) recent_openings_.pop_front();
+    }
+    opening_ = false;
+    opening_fit_.reset();
+  }
+  // Mean and confidence (from the spread) of the recorded opening spins; none below 3.
+  std::optional<std::pair<Eigen::Vector3d, double>> expectation() const {
+    const std::size_t n = recent_openings_.size();
+    if (expect_from_ == 0 || n < 3) return std::nullopt;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& w : recent_openings_) mean += w;
+    mean /= static_cast<double>(n);
+    Eigen::Vector3d var = Eigen::Vector3d::Zero();
+    for (const auto& w : recent_openings_) var += (w - mean).cwiseAbs2();
+    var /= static_cast<double>(n - 1);
+    const double confidence = std::exp(-var.cwiseSqrt().norm() / confidence_scale_);
+    if (!mean.allFinite() || !std::isfinite(confidence)) return std::nullopt;
+    return std::make_pair(mean, confidence);
+  }
+
   std::optional<Time> last_stamp_;
+  std::size_t expect_from_ = 0;
+  double confidence_scale_ = 30.0;
+  std::deque<Eigen::Vector3d> recent_openings_;
+  std::optional<Eigen::Vector3d> opening_fit_;
+  bool opening_ = false, expectation_offered_ = false, carried_is_expected_ = false;
+  std::int64_t expected_count_ = 0;
   double k_m_ = 0;
   bool accept_ill_ = false, carry_ = true, carry_until_confident_ = true;
   int max_obs_ = 120;
