@@ -1,9 +1,9 @@
 # Drill (issue 7 item 5, dissertation Appendix C): fixed ball machine (topspin medium, Table 4.4), goal (2.4, 0), in the closed-loop simulator,
-# the stroke learned online by policy/LearnedStroke (graphs/drill_common.yaml); 200 robot strokes.
+# the stroke learned online by policy/LearnedStroke (graphs/drill_common.yaml; the machine settings: graphs/drill_ball_machine_common.yaml); 200 robot strokes.
 #   build/bin/topspin run graphs/drill_ball_machine_fixed.yaml --summary /tmp/drill_ball_machine_fixed.json
 # The per-stroke outcomes (error to the goal, landing point, reward) are the learning curve:
 # docs/results/drill_ball_machine_fixed_outcomes.csv (`topspin learn-curves`; docs/learning.md section 11).
-extends: drill_common.yaml
+extends: drill_ball_machine_common.yaml
 nodes:
   world:
     params: {goals: [2.4, 0.0], source: ball_machine, machine_placement: fixed}

@@ -245,7 +245,7 @@ TEST(SimRally, DrillGraphsValidateAndAShortServeDrillPlaysTheSameServe) {
     se << std::ifstream(err).rdbuf();
     EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 0) << name << ": " << se.str();
   }
-  EXPECT_EQ(graphs, 7);  // six drills and their common graph
+  EXPECT_EQ(graphs, 8);  // six drills, their common graph and the ball machines' common graph
   const RallyRun r = run_rally(120.0, {"nodes.world.params.strokes=8", "nodes.robot.params.listen_port=0"}, "drill_serve",
                                std::string(TOPSPIN_SOURCE_DIR) + "/graphs/drill_serve.yaml");
   ASSERT_EQ(r.status, 0) << r.err;
@@ -262,6 +262,25 @@ TEST(SimRally, DrillGraphsValidateAndAShortServeDrillPlaysTheSameServe) {
   EXPECT_EQ(rows.size(), 8u);
   for (const std::string& row : rows)
     EXPECT_NE(row.find("\"\"incoming\"\":\"\"serve:serve:backspin\"\""), std::string::npos) << row;
+  EXPECT_FALSE(r.summary["spin"].contains("expected_from_flights")) << "the human drills do not expect a spin";
+}
+
+// The ball-machine drills (graphs/drill_ball_machine_common.yaml): the machine's balls start with
+// the spin the recent ones had (estimation/MagnusSpin expect_from_flights), and the drill plays
+// its strokes safely.
+TEST(SimRally, BallMachineDrillsStartEachBallWithTheRecentBallsSpin) {
+  const RallyRun r = run_rally(120.0, {"nodes.world.params.strokes=8", "nodes.robot.params.listen_port=0"},
+                               "drill_machine", std::string(TOPSPIN_SOURCE_DIR) + "/graphs/drill_ball_machine_fixed.yaml");
+  ASSERT_EQ(r.status, 0) << r.err;
+  print("fixed ball machine drill, 8 strokes", r.summary);
+  EXPECT_EQ(r.summary["stroke"]["outcomes"].get<int>(), 8) << r.summary["stroke"].dump();
+  // Balls 4-8 (3 recorded machine balls are needed) publish the expectation before their own fit.
+  EXPECT_GT(r.summary["spin"]["expected_from_flights"].get<int>(), 50) << r.summary["spin"].dump();
+  EXPECT_EQ(r.summary["robot"]["missed_cycles"], 0);
+  expect_safe(r.summary);
+  const std::vector<std::string> rows = outcome_rows("drill_machine");
+  EXPECT_EQ(rows.size(), 8u);
+  for (const std::string& row : rows) EXPECT_NE(row.find("ball_machine:topspin_medium"), std::string::npos) << row;
 }
 
 }  // namespace
