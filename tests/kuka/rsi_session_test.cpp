@@ -1,8 +1,9 @@
 // RSI client against the KR C4 simulator over real loopback sockets.
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
+#include <optional>
 
 #include "kuka_test_util.h"
 
@@ -126,6 +127,19 @@ TEST(RsiSession, ClientRefusesAViolatingStreamAndTheRobotNeverSeesIt) {
   EXPECT_LT(cs.sent_velocity.cwiseAbs().maxCoeff(), 1e-9);
 }
 
+// A raw correction that moves one axis by `step_deg` per cycle from the commanded position the
+// controller reports (ASPos, relative to the first datagram's). Why not `step * cycle`: a reply
+// the controller holds (late on a loaded host) would make the next one jump by two steps or more,
+// and that acceleration violation would come before the limit the case is about.
+RawSensor::CorrectionFn creep(int axis, double step_deg) {
+  return [axis, step_deg, start = std::optional<Wire6>()](std::uint64_t, const RsiRobotState& rob) mutable {
+    if (!start) start = rob.aspos;
+    Wire6 w{};
+    w[static_cast<std::size_t>(axis)] = rob.aspos[static_cast<std::size_t>(axis)] - (*start)[static_cast<std::size_t>(axis)] + step_deg;
+    return w;
+  };
+}
+
 // The same kind of stream sent raw, without the client's checks: the controller stops with the
 // error a KR C4 gives, naming the axis and the limit.
 TEST(RsiSession, RawViolationsStopTheSimulatorWithTheRightError) {
@@ -136,6 +150,7 @@ TEST(RsiSession, RawViolationsStopTheSimulatorWithTheRightError) {
     int joint;
     JointVector start;
     Wire6 axiscorrmon;
+    int answer_every = 1;  // the sensor answers every n-th datagram; the controller holds the others
   };
   const Wire6 wide = {150, 150, 150, 150, 150, 150};
   const Case cases[] = {
@@ -146,15 +161,17 @@ TEST(RsiSession, RawViolationsStopTheSimulatorWithTheRightError) {
       {"acceleration", [](std::uint64_t c, const RsiRobotState&) { return Wire6{0, 0, c >= 10 ? 0.5 * static_cast<double>(c - 9) : 0.0, 0, 0, 0}; },
        ViolationKind::kAccelerationLimit, 2, KrC4SimulatorOptions::default_start_pose(), wide},
       // A5 starts at 119 deg and creeps up at 2.5 deg/s: the software limit switch at 120 deg.
-      {"position", [](std::uint64_t c, const RsiRobotState&) { return Wire6{0, 0, 0, 0, 0.01 * static_cast<double>(c), 0}; },
-       ViolationKind::kPositionLimit, 4, deg(0, -90, 90, 0, 119, 0), wide},
+      {"position", creep(4, 0.01), ViolationKind::kPositionLimit, 4, deg(0, -90, 90, 0, 119, 0), wide},
       // AXISCORRMON MaxA2 = 1 deg, A2 creeps at 2.5 deg/s.
-      {"axiscorrmon", [](std::uint64_t c, const RsiRobotState&) { return Wire6{0, -0.01 * static_cast<double>(c), 0, 0, 0, 0}; },
-       ViolationKind::kCorrectionWindow, 1, KrC4SimulatorOptions::default_start_pose(), Wire6{150, 1, 150, 150, 150, 150}},
+      {"axiscorrmon", creep(1, -0.01), ViolationKind::kCorrectionWindow, 1, KrC4SimulatorOptions::default_start_pose(),
+       Wire6{150, 1, 150, 150, 150, 150}},
+      // The same with every second reply missing (as late replies on a loaded host): still the window.
+      {"axiscorrmon, replies missing", creep(1, -0.015), ViolationKind::kCorrectionWindow, 1,
+       KrC4SimulatorOptions::default_start_pose(), Wire6{150, 1, 150, 150, 150, 150}, 2},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
-    RawSensor sensor(RsiProtocolOptions{}, c.correction);
+    RawSensor sensor(RsiProtocolOptions{}, c.correction, 0.0, c.answer_every);
     KrC4SimulatorOptions so = loopback_sim_options(sensor.port());
     so.start_pose = c.start;
     so.rsi.axiscorrmon_max_deg = c.axiscorrmon;
