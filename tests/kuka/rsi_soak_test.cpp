@@ -58,7 +58,7 @@ TEST(RsiSoak, ZeroMissedCyclesAt250Hz) {
   std::printf("reply time (kernel arrival -> sendto): p50 %.0f us, p99 %.0f us, p99.9 %.0f us, max %.1f us, mean %.1f us, over 100 us: %llu of %llu\n",
               h.p50_us, h.p99_us, h.p999_us, h.max_us, h.mean_us, static_cast<unsigned long long>(h.over_budget),
               static_cast<unsigned long long>(h.count));
-  std::printf("wake-up latency (arrival -> RSI thread running): max %.1f us, stalls longer than a cycle: %llu\n",
+  std::printf("wake-up latency (arrival -> RSI thread running): max %.1f us, host stalls: %llu\n",
               st.max_wakeup_latency_us, static_cast<unsigned long long>(st.host_stalls));
   {
     const LatencyHistogram& hist = client.reply_histogram();
@@ -73,11 +73,11 @@ TEST(RsiSoak, ZeroMissedCyclesAt250Hz) {
     std::printf("\n");
   }
   if (rep.late_replies > 0 && host_stalled(st, rep.late_replies, nullptr)) {
-    // The host did not run the SCHED_FIFO thread for more than a cycle after a datagram arrived
+    // The host did not run the SCHED_FIFO thread in time after a datagram arrived
     // (e.g. a non-preemptible kernel on shared vCPUs): the late reply is not the client's doing.
     // Report the run as not applicable (at speed the controller has stopped the robot, as a KR C4
     // would; at rest a held correction does no harm).
-    GTEST_SKIP() << "host scheduling stall of " << st.max_wakeup_latency_us / 1000.0 << " ms (> 4 ms cycle) after "
+    GTEST_SKIP() << "host scheduling stall (wake-up up to " << st.max_wakeup_latency_us / 1000.0 << " ms of the 4 ms cycle) after "
                  << st.cycles << " cycles; client processing max " << st.processing_time.max_us
                  << " us. This machine cannot hold a 4 ms real-time loop; run on a PREEMPT_RT host.";
   }

@@ -60,7 +60,7 @@ TEST(RobotSoak, RsiChainUnderAMovingTargetInRealTime) {
   const double late = num(s, "controller", "late_replies");
   const double stalls = num(s, "robot", "host_stalls");
   if (late > 0 && stalls > 0 && late <= stalls) {
-    GTEST_SKIP() << "host stall of " << num(s, "robot", "max_wakeup_latency_us") / 1000.0 << " ms (> 4 ms cycle): " << late
+    GTEST_SKIP() << "host stall of " << num(s, "robot", "max_wakeup_latency_us") / 1000.0 << " ms wake-up (4 ms cycle): " << late
                  << " late replies, each with a measured stall of the RSI thread; this machine cannot hold a 4 ms real-time "
                     "loop (PREEMPT_RT host needed)";
   }

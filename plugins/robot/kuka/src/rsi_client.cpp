@@ -177,7 +177,11 @@ void RsiClient::Impl::run() {
   realtime_error = try_set_realtime_priority(options.realtime_priority);
   realtime_ready.store(true);
   const std::int64_t poll_ns = 20'000'000;
-  const std::int64_t stall_ns = static_cast<std::int64_t>(options.guard.cycle_s * 1e9);
+  // A wake-up later than 3/4 of a cycle after the arrival is the host's: with the quarter cycle of
+  // wall time the reply rule below allows, every reply sent more than a cycle after its datagram
+  // arrived counts as a host stall (a wake-up of 3.99 ms plus 44 us of work was a late reply that
+  // neither rule caught when this was a full cycle).
+  const std::int64_t stall_ns = static_cast<std::int64_t>(options.guard.cycle_s * 1e9) * 3 / 4;
   const std::int64_t session_timeout_ns = static_cast<std::int64_t>(options.session_timeout_s * 1e9);
   while (!stop.load(std::memory_order_relaxed)) {
     net::SocketAddress from;

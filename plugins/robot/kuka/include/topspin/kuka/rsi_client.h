@@ -176,9 +176,10 @@ struct RsiClientStats {
   std::string realtime_error;
   // Datagram arrival -> this thread running: the worst case (µs).
   double max_wakeup_latency_us = 0;
-  // Datagrams during which the host took the CPU away: the thread ran more than a cycle after
-  // the arrival, or needed more than a quarter cycle of wall time for a reply that costs a few
-  // µs of CPU. A late reply then is the host's doing, not the client's.
+  // Datagrams during which the host took the CPU away: the thread ran more than 3/4 of a cycle
+  // after the arrival, or needed more than a quarter cycle of wall time for a reply that costs a
+  // few µs of CPU (so every reply sent more than a cycle after the arrival counts). A late reply
+  // then is the host's doing, not the client's.
   std::uint64_t host_stalls = 0;
 };
 
