@@ -1,9 +1,12 @@
 // core/CsvSink: writes every message it receives to a CSV file, for pandas and numpy.
 //
 //   in (*)    messages of one type (whatever the connected output carries)
-//   params    file (path)
+//   params    file (path), arrival_time (bool)
 //
-// Columns: `stamp_s` (the packet stamp in seconds), then one per field as MessageType::csv_header
+// Columns: `stamp_s` (the packet stamp in seconds), with arrival_time `arrival_s` (the run clock
+// when the message arrived here: a stamp says when the data was measured, not when a consumer got
+// it, and a node that holds data back - a filter's start-up buffer - shows only in the
+// difference), then one per field as MessageType::csv_header
 // names them ("position.x", "covariance.0_1", ...; variable-length fields take one cell, values
 // joined by ';'). Numbers are written in their shortest exact form; NaN as "nan"; booleans 0/1.
 // Cells holding a comma, a quote or a line break are quoted (RFC 4180). The header is written
@@ -35,12 +38,15 @@ class CsvSink final : public Node {
     return NodeSpec("core/CsvSink", "Writes every message to a CSV file: stamp_s, then one column per field.")
         .add_input(PortSpec{"in", "*", "Messages of one type."})
         .param(ParamSpec::path("file").required().doc("CSV file to write; created or overwritten."))
+        .param(ParamSpec::boolean("arrival_time", false)
+                   .doc("Add an `arrival_s` column after `stamp_s`: the run clock when the message arrived."))
         .doc("For pandas (`pd.read_csv(file)`) and numpy (`np.genfromtxt(file, delimiter=',', names=True)`). "
              "See docs/recording.md for the column names.");
   }
 
   void configure(NodeContext& ctx) override {
     file_ = ctx.params().text("file");
+    arrival_ = ctx.params().boolean("arrival_time");
     ctx.on_packet("in", [this, &ctx](const Packet& p) { write(ctx, p); });
   }
 
@@ -51,7 +57,7 @@ class CsvSink final : public Node {
 
   void stop(NodeContext& ctx) override {
     if (!out_.is_open()) return;
-    if (type_ == nullptr) out_ << "stamp_s\n";
+    if (type_ == nullptr) out_ << (arrival_ ? "stamp_s,arrival_s\n" : "stamp_s\n");
     out_.flush();
     const bool ok = static_cast<bool>(out_);
     out_.close();
@@ -67,6 +73,7 @@ class CsvSink final : public Node {
       columns_ = type_->csv_header();
       line_.clear();
       put_cell(line_, "stamp_s");
+      if (arrival_) line_ += ",arrival_s";
       for (const auto& c : columns_) {
         line_ += ',';
         put_cell(line_, c);
@@ -85,6 +92,10 @@ class CsvSink final : public Node {
                                " columns");
     line_.clear();
     line_ += format_double(p.stamp.to_seconds());
+    if (arrival_) {
+      line_ += ',';
+      line_ += format_double(ctx.now().to_seconds());
+    }
     for (const auto& c : cells_) {
       line_ += ',';
       put_cell(line_, c);
@@ -95,6 +106,7 @@ class CsvSink final : public Node {
   }
 
   std::string file_;
+  bool arrival_ = false;
   std::ofstream out_;
   const MessageType* type_ = nullptr;
   std::vector<std::string> columns_, cells_;

@@ -506,4 +506,33 @@ TEST(RecordingNodes, CsvSinkWritesOneColumnPerField) {
   EXPECT_EQ(read_file(empty), "stamp_s\n");
 }
 
+// arrival_time: the run clock when each message arrived, next to its stamp; an edge delay (a node
+// holding data back, in general) shows in the difference.
+TEST(RecordingNodes, CsvSinkRecordsWhenEachMessageArrived) {
+  const fs::path dir = scratch_dir("csv_arrival");
+  const fs::path csv = dir / "arrival.csv";
+  GraphBuilder g(registry());
+  g.node("src", "test/AllFieldsSource", {{"count", std::int64_t{10}}, {"period", 0.0125}})
+      .node("csv", "core/CsvSink", {{"file", csv.string()}, {"arrival_time", true}})
+      .edge("src.out", "csv.in", Duration::seconds(0.05));
+  const RunResult res = run_graph(g.build());
+  ASSERT_TRUE(res.ok) << res.error;
+  const auto rows = parse_csv(read_file(csv));
+  ASSERT_EQ(rows.size(), 11u);
+  EXPECT_EQ(rows[0][0], "stamp_s");
+  EXPECT_EQ(rows[0][1], "arrival_s");
+  EXPECT_EQ(rows[0].size(), message_type<AllFields>().csv_header().size() + 2);
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    ASSERT_EQ(rows[i].size(), rows[0].size()) << i;
+    EXPECT_NEAR(std::stod(rows[i][1]) - std::stod(rows[i][0]), 0.05, 1e-9) << i;
+  }
+  // Without messages: the two time columns.
+  const fs::path empty = dir / "empty.csv";
+  GraphBuilder e(registry());
+  e.node("quiet", "test/Silent").node("csv", "core/CsvSink", {{"file", empty.string()}, {"arrival_time", true}})
+      .edge("quiet.out", "csv.in");
+  ASSERT_TRUE(run_graph(e.build()).ok);
+  EXPECT_EQ(read_file(empty), "stamp_s,arrival_s\n");
+}
+
 }  // namespace
