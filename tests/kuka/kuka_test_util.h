@@ -164,7 +164,8 @@ inline KrC4SimulatorOptions loopback_sim_options(std::uint16_t client_port) {
 
 // True when the client saw the host fail to run its thread in time after a datagram's arrival
 // (RsiClientStats::host_stalls: a late reply that is not the client's doing, e.g. a
-// non-preemptible kernel on shared vCPUs). Tests that need a real-time host skip with this explanation instead of failing.
+// non-preemptible kernel on shared vCPUs). Tests that need a real-time host skip with this
+// explanation instead of failing.
 // Only when every late reply the controller counted is explained by such a stall.
 inline bool host_stalled(const RsiClientStats& st, std::uint64_t late_replies, std::string* why) {
   if (st.host_stalls == 0 || late_replies > st.host_stalls) return false;

@@ -132,10 +132,11 @@ TEST(RsiSession, ClientRefusesAViolatingStreamAndTheRobotNeverSeesIt) {
 // the controller holds (late on a loaded host) would make the next one jump by two steps or more,
 // and that acceleration violation would come before the limit the case is about.
 RawSensor::CorrectionFn creep(int axis, double step_deg) {
-  return [axis, step_deg, start = std::optional<Wire6>()](std::uint64_t, const RsiRobotState& rob) mutable {
+  const auto a = static_cast<std::size_t>(axis);
+  return [a, step_deg, start = std::optional<Wire6>()](std::uint64_t, const RsiRobotState& rob) mutable {
     if (!start) start = rob.aspos;
     Wire6 w{};
-    w[static_cast<std::size_t>(axis)] = rob.aspos[static_cast<std::size_t>(axis)] - (*start)[static_cast<std::size_t>(axis)] + step_deg;
+    w[a] = rob.aspos[a] - (*start)[a] + step_deg;
     return w;
   };
 }

@@ -28,7 +28,7 @@
 // opponent who plays alike (a ball machine, a drilled serve) is the best guess before this
 // ball's own arc is long enough, and the first fits on 12-20 observations swing by 100 rad/s
 // and more (docs/learning.md section 11); an opponent who varies gives a wide spread, a low
-// confidence, and the first fit takes over. Fewer than 3 recorded flights: no expectation.
+// confidence, and the flight's own fits take over early. Fewer than 3 recorded flights: none.
 #include <deque>
 
 #include <topspin/plugin.h>
