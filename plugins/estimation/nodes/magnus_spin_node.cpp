@@ -165,9 +165,9 @@ class MagnusSpinNode final : public Node {
       end_opening_segment();
       // The spin published last goes through the bounce: the fit, or the carried spin still
       // standing in for the post-bounce fits of an earlier bounce.
-      std::optional<std::pair<Eigen::Vector3d, double>> before_bounce;
+      std::optional<StandIn> before_bounce;
       if (carry_until_confident_ && carried_) before_bounce = carried_;
-      else if (last_fit_) before_bounce = std::make_pair(last_fit_->spin, last_fit_->confidence);
+      else if (last_fit_) before_bounce = StandIn{last_fit_->spin, last_fit_->confidence, false};
       carried_.reset();
       if (carry_ && before_bounce && segment_.size() >= 3) {
         const std::vector<Observation> pts(segment_.begin(), segment_.end());
@@ -176,12 +176,9 @@ class MagnusSpinNode final : public Node {
           domain::BallState before;
           before.t = step.segment.bounce_time;
           before.velocity = poly->velocity(step.segment.bounce_time);
-          before.spin = before_bounce->first;
+          before.spin = before_bounce->spin;
           const domain::BallState after = bounce_.apply(before);
-          if (after.spin.allFinite()) {
-            carried_ = std::make_pair(after.spin, before_bounce->second);
-            carried_is_expected_ = false;
-          }
+          if (after.spin.allFinite()) carried_ = StandIn{after.spin, before_bounce->confidence, false};
         }
       }
       fitter_->reset();
@@ -192,10 +189,7 @@ class MagnusSpinNode final : public Node {
     while (static_cast<int>(segment_.size()) > max_obs_) segment_.pop_front();
     if (opening_ && !expectation_offered_ && !carried_ && approaching()) {
       expectation_offered_ = true;
-      if (auto e = expectation()) {
-        carried_ = e;
-        carried_is_expected_ = true;
-      }
+      carried_ = expectation();
     }
     const SpinEstimate fit = fitter_->add(obs);
     const double seconds = timer_.end();
@@ -210,7 +204,7 @@ class MagnusSpinNode final : public Node {
     }
     const bool fit_ok = usable && fit.spin.allFinite();
     if (fit_ok && opening_) opening_fit_ = fit.spin;
-    const bool fit_wins = fit_ok && (!carried_ || !carry_until_confident_ || fit.confidence >= carried_->second);
+    const bool fit_wins = fit_ok && (!carried_ || !carry_until_confident_ || fit.confidence >= carried_->confidence);
     if (fit_wins && carry_until_confident_) carried_.reset();  // from here on the post-bounce fits stand
     if (fit_wins) {
       ++estimates_;
@@ -222,15 +216,15 @@ class MagnusSpinNode final : public Node {
                     fit.observations_used, fit.residual_rms, fit.condition_number);
       out.note = buf + k_m_text();
     } else if (carried_) {
-      ++(carried_is_expected_ ? expected_count_ : carried_count_);
+      ++(carried_->expected ? expected_count_ : carried_count_);
       out.valid = true;
-      out.spin = carried_->first;
-      out.confidence = carried_->second;
+      out.spin = carried_->spin;
+      out.confidence = carried_->confidence;
       if (fit_ok)
         std::snprintf(buf, sizeof(buf), "fit of %d observations less confident: %.3g", fit.observations_used,
                       fit.confidence);
       const std::string why = fit_ok ? std::string(buf) : fit.warning;
-      out.note = (carried_is_expected_
+      out.note = (carried_->expected
                       ? "expected: the mean opening spin of the last " + std::to_string(recent_openings_.size()) +
                             " approaching flights (" + why + ")"
                       : "pre-bounce magnus fit carried through the bounce model (" + why + ")") +
@@ -248,7 +242,14 @@ class MagnusSpinNode final : public Node {
   TableBounceModel bounce_;
   std::deque<Observation> segment_;
   std::optional<SpinEstimate> last_fit_;
-  std::optional<std::pair<Eigen::Vector3d, double>> carried_;
+  // The spin published in place of the segment's own fits: the previous segment's carried
+  // through the bounce, or the expected one (expect_from_flights).
+  struct StandIn {
+    Eigen::Vector3d spin;
+    double confidence = 0;
+    bool expected = false;
+  };
+  std::optional<StandIn> carried_;
   // The current segment moves toward the robot (-x), by more than noise.
   bool approaching() const {
     return segment_.size() >= 2 && segment_.back().position.x() < segment_.front().position.x() - 0.02;
@@ -264,7 +265,7 @@ class MagnusSpinNode final : public Node {
     opening_fit_.reset();
   }
   // Mean and confidence (from the spread) of the recorded opening spins; none below 3.
-  std::optional<std::pair<Eigen::Vector3d, double>> expectation() const {
+  std::optional<StandIn> expectation() const {
     const std::size_t n = recent_openings_.size();
     if (expect_from_ == 0 || n < 3) return std::nullopt;
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
@@ -275,7 +276,7 @@ class MagnusSpinNode final : public Node {
     var /= static_cast<double>(n - 1);
     const double confidence = std::exp(-var.cwiseSqrt().norm() / confidence_scale_);
     if (!mean.allFinite() || !std::isfinite(confidence)) return std::nullopt;
-    return std::make_pair(mean, confidence);
+    return StandIn{mean, confidence, true};
   }
 
   std::optional<Time> last_stamp_;
@@ -283,7 +284,7 @@ class MagnusSpinNode final : public Node {
   double confidence_scale_ = 30.0;
   std::deque<Eigen::Vector3d> recent_openings_;
   std::optional<Eigen::Vector3d> opening_fit_;
-  bool opening_ = false, expectation_offered_ = false, carried_is_expected_ = false;
+  bool opening_ = false, expectation_offered_ = false;
   std::int64_t expected_count_ = 0;
   double k_m_ = 0;
   bool accept_ill_ = false, carry_ = true, carry_until_confident_ = true;
