@@ -226,7 +226,8 @@ TEST(EstimatorNodes, MagnusSpinSourceFeedsEstimatorAndPredictor) {
   EXPECT_NEAR(s.spin.z(), spin.z(), 25.0) << s.spin.transpose();
   EXPECT_GT(s.confidence, 0.0);
   EXPECT_LE(s.confidence, 1.0);
-  EXPECT_NE(s.note.find("k_m=0.00360"), std::string::npos) << s.note;
+  ASSERT_TRUE(s.fitted_k_m.has_value());
+  EXPECT_NEAR(*s.fitted_k_m, 0.00360, 5e-6);
   // The estimator used it (one observation later).
   EXPECT_TRUE(states[i + 1].second.spin.isApprox(s.spin)) << states[i + 1].second.spin.transpose() << " | "
                                                            << spins[i + 1].second.spin.transpose() << " | "

@@ -149,20 +149,10 @@ std::string describe_observation(const msg::BallObservation& o, Time stamp) {
   return buf;
 }
 
-std::optional<double> k_m_from_note(const std::string& note) {
-  const auto pos = note.find("k_m=");
-  if (pos == std::string::npos) return std::nullopt;
-  const char* begin = note.c_str() + pos + 4;
-  char* end = nullptr;
-  const double v = std::strtod(begin, &end);
-  if (end == begin || !std::isfinite(v) || !(v > 0)) return std::nullopt;
-  return v;
-}
-
 Eigen::Vector3d spin_for_model(const msg::SpinEstimate& s, double model_k_m, bool* rescaled) {
   if (rescaled) *rescaled = false;
-  const auto fit_k_m = k_m_from_note(s.note);
-  if (!fit_k_m || !(model_k_m > 0)) return s.spin;
+  const auto& fit_k_m = s.fitted_k_m;
+  if (!fit_k_m || !(*fit_k_m > 0) || !std::isfinite(*fit_k_m) || !(model_k_m > 0)) return s.spin;
   const double ratio = *fit_k_m / model_k_m;
   if (std::abs(ratio - 1.0) <= 1e-6) return s.spin;  // the same k_M (up to its printed digits)
   if (rescaled) *rescaled = true;
@@ -197,6 +187,10 @@ FlightBook::Step FlightBook::add(const msg::BallObservation& o, Time stamp) {
   step.flight = flight_;
   step.flight_start = flight_start_;
   return step;
+}
+
+void UpdateTimer::record(double seconds) {
+  hist_.record(static_cast<std::int64_t>(std::llround(seconds * 1e9)));
 }
 
 double UpdateTimer::end() {

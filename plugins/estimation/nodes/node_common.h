@@ -7,8 +7,8 @@
 //   physics    mass, gravity, drag_coefficient, air_density, lift_coefficient, radius, k_d, k_m
 //              (k_d / k_m = 0: derived from the coefficients, eqs. 3.2-3.3; > 0: a calibrated
 //              value). The MagnusSpin node and the Predictor must use the same k_m so that the
-//              scaling cancels (Appendix B IV); the spin node writes its k_m into every
-//              SpinEstimate note ("k_m=..."), and every consumer of spin rescales a spin fitted
+//              scaling cancels (Appendix B IV); the spin node sets its k_m in every
+//              SpinEstimate (fitted_k_m), and every consumer of spin rescales a spin fitted
 //              with another k_m (spin_for_model) and warns once.
 //   bounce     bounce_tangential, bounce_restitution, bounce_spin_to_v, bounce_v_to_spin_x/_y,
 //              bounce_spin_keep (eq. 3.8 with the corrected signs of ball_bounce.h)
@@ -74,8 +74,6 @@ inline Observation to_observation(const msg::BallObservation& o, Time stamp) {
 }
 std::string describe_observation(const msg::BallObservation& o, Time stamp);
 
-// The k_m a spin source wrote into a SpinEstimate note ("k_m=3.602e-03"), if any.
-std::optional<double> k_m_from_note(const std::string& note);
 // The spin to use in a model with k_m = `model_k_m`: a Magnus-fit spin is proportional to
 // 1/k_m of the fit, so a spin fitted with another k_m is rescaled by k_m_fit / model_k_m (the
 // product k_M w, the Magnus acceleration, is what the fit measured). `rescaled` tells whether
@@ -132,6 +130,8 @@ class UpdateTimer {
   void begin() { t0_ = std::chrono::steady_clock::now(); }
   // Ends the measurement; returns the elapsed seconds.
   double end();
+  // Records a time measured elsewhere [s].
+  void record(double seconds);
   void report(NodeContext& ctx) const;
   std::uint64_t count() const { return hist_.count(); }
 

@@ -128,6 +128,7 @@ SpinEstimate fit_spin(std::span<const Observation> input, const domain::BallFlig
   out.residual_rms = std::sqrt(ss / rows);
   const double s2 = ss / std::max(1, rows - 3);
   const Eigen::Matrix3d cov = s2 * ldlt.solve(Eigen::Matrix3d::Identity());
+  out.covariance = cov;
   out.stddev = cov.diagonal().cwiseMax(0.0).cwiseSqrt();
   out.spin = w;
   out.confidence = std::exp(-out.stddev.norm() / options.confidence_scale);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -38,13 +39,22 @@ struct SpinEstimate {
   Eigen::Vector3d spin = Eigen::Vector3d::Zero();  // rad/s
   double confidence = 0;                            // 0..1
   std::int64_t flight = -1;
-  std::string note;                                 // why not valid, or how obtained
+  // Uncertainty of `spin` (rad^2/s^2, table frame), where the source can tell; a fusing node
+  // weighs sources by it.
+  std::optional<Eigen::Matrix3d> covariance;
+  // The Magnus coefficient k_M [1/m] a trajectory fit divided by: its spin is proportional to
+  // 1/k_M, so a consumer with another k_M rescales it. Absent for a spin measured directly (the
+  // logo), which no consumer rescales.
+  std::optional<double> fitted_k_m;
+  std::string note;                                 // for people: why not valid, or how obtained
   template <class Self, class V>
   static void fields(Self& s, V& v) {
     v("valid", s.valid);
     v("spin", s.spin, "rad/s, table frame");
     v("confidence", s.confidence);
     v("flight", s.flight);
+    v("covariance", s.covariance, "rad^2/s^2, table frame, row-major 3x3");
+    v("fitted_k_m", s.fitted_k_m, "1/m");
     v("note", s.note);
   }
 };
@@ -61,6 +71,10 @@ struct BallState {
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();  // [p, v]
   std::int64_t flight = -1;
   int observations = 0;                                  // used for this estimate
+  // The ball's orientation (table_from_ball) where it is known: the simulator's truth, whose
+  // orientation integrates the spin (the logo points along the ball frame's +z). Estimators
+  // leave it empty.
+  std::optional<Eigen::Quaterniond> orientation;
   std::string note;
   template <class Self, class V>
   static void fields(Self& s, V& v) {
@@ -71,6 +85,7 @@ struct BallState {
     v("covariance", s.covariance, "position (m^2), velocity ((m/s)^2), row-major 6x6");
     v("flight", s.flight);
     v("observations", s.observations);
+    v("orientation", s.orientation, "table_from_ball; the logo is the ball frame's +z");
     v("note", s.note);
   }
 };

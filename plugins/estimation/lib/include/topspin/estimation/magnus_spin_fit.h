@@ -83,6 +83,7 @@ struct SpinEstimate {
   SpinFitStatus status = SpinFitStatus::kNoEstimate;
   Eigen::Vector3d spin = Eigen::Vector3d::Zero();     // rad/s (zero without an estimate)
   Eigen::Vector3d stddev = Eigen::Vector3d::Zero();   // rad/s, per axis
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // rad^2/s^2: s^2 (M^T M)^-1
   double residual_rms = 0;       // m/s^2, rows of M w - rhs
   double condition_number = 0;   // of M
   double confidence = 0;         // [0, 1]
