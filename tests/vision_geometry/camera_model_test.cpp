@@ -150,10 +150,18 @@ TEST(DefaultRig, FourCornerCamerasSeeTheWholeFlightVolumeAndOverheadSeesTheTable
   EXPECT_EQ(top->width, 1920);
   EXPECT_EQ(top->height, 400);
   EXPECT_DOUBLE_EQ(top->fps, 380);
-  for (double x : {0.05, 1.37, 2.69}) {
-    const auto px = top->project(Eigen::Vector3d(x, 0.0, 0.0));
+  // The spin camera: the table's whole width, a band along x from the net toward the opponent.
+  for (double y : {-0.76, 0.0, 0.76}) {
+    for (double x : {1.38, 1.55, 1.68}) {
+      const auto px = top->project(Eigen::Vector3d(x, y, 0.3));
+      ASSERT_TRUE(px.has_value());
+      EXPECT_TRUE(top->in_image(*px)) << x << ", " << y;
+    }
+  }
+  for (double x : {1.30, 1.78}) {
+    const auto px = top->project(Eigen::Vector3d(x, 0.0, 0.3));
     ASSERT_TRUE(px.has_value());
-    EXPECT_TRUE(top->in_image(*px)) << x;
+    EXPECT_FALSE(top->in_image(*px)) << x;
   }
   EXPECT_EQ(rig.find("nope"), nullptr);
 }

@@ -42,7 +42,7 @@ TEST_P(TriangulationTest, NoiseFreeDistortedPixelsGiveTheExactPointForEverySubse
     const Eigen::Vector3d p(ux(rng), uy(rng), uz(rng));
     for (const auto& subset : subsets) {
       if (subset.back() == 0 || subset.size() == 5) {
-        // The overhead camera only sees a 0.6 m band around the centre line.
+        // The overhead camera only sees a band around the net.
         if (!tri.rig().cameras[4].in_image(*tri.rig().cameras[4].project(p))) continue;
       }
       const TriangulationResult r = tri.triangulate(observe(tri.rig(), p, subset));

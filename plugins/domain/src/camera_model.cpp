@@ -230,22 +230,27 @@ CameraRig default_camera_rig() {
     cam.table_from_camera = look_at(Eigen::Vector3d(c.x, c.y, kCeilingZ), aim);
     rig.cameras.push_back(cam);
   }
-  // Overhead spin camera: straight down, image x along table x, image y along -y.
+  // Overhead spin camera: straight down over the net, image x across the table (+y), image y
+  // along it (+x, toward the opponent): the 1920 px span the table's width and the 400 px a band
+  // of about 0.35 m that every ball crosses toward the robot in 15-30 frames, with the ball about
+  // 45 px wide (Appendix B II: the logo methods' crops). The 400-row region sits on the
+  // opponent's side of the sensor's centre (cy = 20), so the pass ends at the net: the logo's
+  // spin is known before the ball reaches the robot's half.
   CameraModel top;
   top.id = "overhead";
-  top.description = "Grasshopper3-like GS3-U3-23S6C, 1920x400 region, 5.86 um pixels, 8 mm lens (simulated)";
+  top.description = "Grasshopper3-like GS3-U3-23S6C, 1920x400 region, 5.86 um pixels, 12 mm lens (simulated)";
   top.width = 1920;
   top.height = 400;
   top.fps = 380;
   top.exposure_s = 0.00025;
-  top.intrinsics.fx = 1400;
-  top.intrinsics.fy = 1400;
+  top.intrinsics.fx = 2048;
+  top.intrinsics.fy = 2048;
   top.intrinsics.cx = 959.5;
-  top.intrinsics.cy = 199.5;
-  top.intrinsics.distortion = {-0.061, 0.042, 0.0, 0.0, 0.0};
+  top.intrinsics.cy = 20.0;
+  top.intrinsics.distortion = {-0.032, 0.011, 0.0, 0.0, 0.0};
   top.table_from_camera = Eigen::Isometry3d::Identity();
-  top.table_from_camera.linear().col(0) = Eigen::Vector3d(1, 0, 0);
-  top.table_from_camera.linear().col(1) = Eigen::Vector3d(0, -1, 0);
+  top.table_from_camera.linear().col(0) = Eigen::Vector3d(0, 1, 0);
+  top.table_from_camera.linear().col(1) = Eigen::Vector3d(1, 0, 0);
   top.table_from_camera.linear().col(2) = Eigen::Vector3d(0, 0, -1);
   top.table_from_camera.translation() = Eigen::Vector3d(1.37, 0.0, 2.1);
   rig.cameras.push_back(top);

@@ -12,7 +12,7 @@ if(NOT _sim_node_sources)
 endif()
 topspin_add_plugin(sim
   SOURCES ${_sim_node_sources}
-  LIBRARIES topspin_sim_lib topspin_messages nlohmann_json::nlohmann_json)
+  LIBRARIES topspin_sim_lib topspin_messages topspin_domain_params nlohmann_json::nlohmann_json)
 target_compile_options(topspin_plugin_sim PRIVATE -Wall -Wextra)
 # plugins/vision (which defines topspin_render_lib) is added after plugins/sim, so a plain
 # if(TARGET ...) here would never see it: the generator expressions are evaluated once every

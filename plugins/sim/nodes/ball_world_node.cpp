@@ -8,7 +8,9 @@
 //             racket      : topspin.RacketPose   optional: the racket directly (one of the two)
 //   produces  truth       : topspin.BallState    true ball state, every 1/truth_rate while a ball
 //                                                 is in play (+ exact samples at launches, contacts
-//                                                 and the ball's death: see sim_messages.h)
+//                                                 and the ball's death: see sim_messages.h);
+//                                                 its orientation turns with the spin (the logo
+//                                                 the spin camera sees; orientation_track.h)
 //             events      : topspin.Event        world_config, launch, bounce_*, net_*, racket_hit,
 //                                                 opponent_miss, floor, left_scene, ball_at_rest,
 //                                                 timeout; detail = JSON
@@ -59,6 +61,7 @@
 #include "topspin/sim/dataset_launcher.h"
 #include "topspin/sim/human_opponent.h"
 #include "topspin/sim/observation_model.h"
+#include "topspin/sim/orientation_track.h"
 #include "topspin/sim/referee.h"
 #include "topspin/sim/world.h"
 #include "world_params.h"
@@ -265,6 +268,7 @@ class BallWorld final : public Node {
     options_ = world_options_from_params(p);
     options_.sample_stride = 1;  // every step: plane crossings and the referee's height use them all
     options_.first_ball_time = p.real("first_ball_time");
+    orientation_.emplace(ctx.seed() ^ 0x6c6f676f2d747275ULL);  // "logo-tru"
     horizon_ = p.real("racket_horizon");
     options_.racket_track.max_extrapolation = std::max(options_.racket_track.max_extrapolation, horizon_);
     timeout_ = p.real("racket_timeout");
@@ -610,6 +614,7 @@ class BallWorld final : public Node {
     m.velocity = b.velocity;
     m.spin = b.spin;
     m.flight = id;
+    m.orientation = orientation_->advance(b.t, b.spin);
     m.note = std::move(note);
     Time stamp = Time::from_seconds(b.t);
     if (stamp < last_truth_stamp_) stamp = last_truth_stamp_;
@@ -727,6 +732,7 @@ class BallWorld final : public Node {
         launch_ids_[e.t] = id;
         if (launch_ids_.size() > 256) launch_ids_.erase(launch_ids_.begin());
         open_flight(id, e, to_string(e.launch_kind), e.label);
+        if (e.launch_kind != LaunchKind::kRallyStroke) orientation_->new_ball();
         flight_.first_sample_pending = true;
         flight_.launch_note = std::string(kTruthNoteLaunch) + to_string(e.launch_kind);
         d["kind"] = to_string(e.launch_kind);
@@ -883,6 +889,10 @@ class BallWorld final : public Node {
   std::string end_note_;
   Eigen::Vector3d last_hit_velocity_before_ = Eigen::Vector3d::Zero();
   double last_hit_time_ = std::numeric_limits<double>::quiet_NaN();
+
+  // The ball's orientation in the truth (its own random stream: the world's draws stay as they
+  // were without it).
+  std::optional<OrientationTrack> orientation_;
 
   // Output bookkeeping.
   Time last_truth_stamp_{std::numeric_limits<std::int64_t>::min()};

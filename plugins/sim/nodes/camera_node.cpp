@@ -20,7 +20,9 @@
 //             graphs/vision_rig.yaml holds as a file), start_time, frames, latency, truth_wait,
 //             input_timeout, bayer, noise levels, render quality, robot drawing, player arm
 //             (moving distractor), render_thread, realtime_max_queue (real time: drop frames
-//             while the renderer is behind)
+//             while the renderer is behind); logo + the logo group (the printed logo, turned by
+//             the truth's orientation: the spin camera), frames_without_ball (skip: only frames
+//             that show the ball)
 //
 // One node renders one camera; a rig is one node per camera (graphs/sim_vision.yaml). Each node
 // renders on its own worker thread, so the four cameras of the rig render in parallel in both
@@ -64,6 +66,7 @@
 #ifdef TOPSPIN_SIM_HAS_RENDER
 
 #include "topspin/domain/robot_model.h"
+#include "topspin/domain_params/ball_logo_params.h"
 #include "topspin/vision/render/camera_renderer.h"
 #include "topspin/vision/render/eval_set.h"
 #include "topspin/vision/render/lab_scene.h"
@@ -147,7 +150,7 @@ class CameraNode final : public Node {
     const vr::RenderOptions r;
     const domain::RobotModelOptions robot = domain::kr6r900sixx_default_options();
     const Eigen::Vector3d base = robot.table_from_base.translation();
-    return NodeSpec("sim/Camera",
+    NodeSpec s = NodeSpec("sim/Camera",
                     "One rendered camera of the lab (Embree): ball with motion blur, robot, player's arm, noise, "
                     "optional Bayer; frames stamped at mid-exposure.")
         .input(kTruth)
@@ -191,6 +194,12 @@ class CameraNode final : public Node {
                    .doc("m: m x m sub-pixel rays per pixel of the ball (motion blur, anti-aliasing)."))
         .param(ParamSpec::boolean("shadows", r.shadows).doc("Shadow rays for the static background."))
         .param(ParamSpec::real("ball_radius", 0.02).unit("m").range(0.005, 0.1).doc("Ball radius (40 mm ball)."))
+        .param(ParamSpec::boolean("logo", false)
+                   .doc("Draw the ball's printed logo where the truth's orientation has turned it (the spin camera; "
+                        "the corner cameras' 2 ms exposure blurs it into the ball)."))
+        .param(ParamSpec::choice("frames_without_ball", "render", {"render", "skip"})
+                   .doc("skip: render and publish only frame 0, the frames that show the ball and the one after each "
+                        "pass (a fast spin camera in long runs: nothing else moves in its view)."))
         .param(ParamSpec::real("truth_min_visible", 0.5)
                    .range(0, 1)
                    .doc("truth_pixels.found when at least this fraction of the ball's image is visible."))
@@ -242,11 +251,15 @@ class CameraNode final : public Node {
                         "host cannot take, so the latency stays bounded; 0 = never drop. Virtual time never drops."))
         .doc("One node per camera. Frame k is exposed from start_time + k / fps for the calibration's exposure "
              "and published latency after it (in real time: when rendered, not earlier). See docs/vision-nodes.md.");
+    domain_params::add_ball_logo_params(s);
+    return s;
   }
 
   void configure(NodeContext& ctx) override {
     const Params& p = ctx.params();
     camera_ = camera_from_rig(p.text("rig"), p.text("camera"));
+    if (p.boolean("logo")) logo_ = domain_params::ball_logo_from_params(p, ctx.name());
+    skip_without_ball_ = p.text("frames_without_ball") == "skip";
     clock_ = FrameClock{p.real("start_time"), camera_.fps, camera_.exposure_s};
     max_frames_ = p.integer("frames");
     max_queue_ = static_cast<std::size_t>(p.integer("realtime_max_queue"));
@@ -350,6 +363,7 @@ class CameraNode final : public Node {
     ctx.report("frames_ball_visible", frames_visible_);
     ctx.report("late_frames", late_frames_);
     ctx.report("dropped_frames", dropped_frames_);
+    if (skip_without_ball_) ctx.report("skipped_frames", skipped_frames_);
     ctx.report("truth_ignored", truth_ignored_);
     ctx.report("robot_ignored", robot_ignored_);
     ctx.report("setup_s", setup_s_);
@@ -420,8 +434,31 @@ class CameraNode final : public Node {
         drop_frame(ctx, k);
         continue;
       }
+      if (skip_without_ball_) {
+        const bool in_view = ball_in_view(k);
+        const bool keep = k == 0 || in_view || previous_in_view_;
+        previous_in_view_ = in_view;
+        if (!keep) {
+          ++skipped_frames_;
+          if (truth_connected_) truth_.drop_before(clock_.start(k + 1));
+          if (robot_connected_) robot_.drop_before(clock_.stamp(k + 1));
+          continue;
+        }
+      }
       make_frame(ctx, k);
     }
+  }
+
+  // The ball (from the truth) is inside frame k's image, or within its radius of the border.
+  bool ball_in_view(std::int64_t k) const {
+    if (!truth_connected_) return false;
+    const auto b = truth_.at(clock_.stamp(k));
+    if (!b) return false;
+    const Eigen::Vector3d pc = camera_.camera_from_table() * b->state.position;
+    if (!(pc.z() > ball_radius_)) return false;
+    const auto px = camera_.project(b->state.position);
+    const double r = camera_.intrinsics.fx * ball_radius_ / pc.z();
+    return px && px->x() > -r && px->y() > -r && px->x() < camera_.width + r && px->y() < camera_.height + r;
   }
 
   // Frames submitted to the worker and not rendered yet.
@@ -455,6 +492,11 @@ class CameraNode final : public Node {
         const auto a = truth_.at(t0), c = truth_.at(t1);
         if (a && c && a->flight == c->flight && clock_.exposure > 0) {
           ball.velocity = (c->state.position - a->state.position) / (t1 - t0).to_seconds();
+        }
+        if (logo_ && b->orientation) {
+          ball.logo = logo_;
+          ball.orientation = *b->orientation;
+          ball.angular_velocity = b->state.spin;
         }
         objects.ball = ball;
         ++frames_with_ball_;
@@ -593,6 +635,9 @@ class CameraNode final : public Node {
   std::int64_t max_frames_ = 0;
   Duration latency_{}, truth_wait_{}, input_timeout_{};
   double truth_min_visible_ = 0.5, ball_radius_ = 0.02;
+  std::optional<domain::BallLogo> logo_;
+  bool skip_without_ball_ = false, previous_in_view_ = false;
+  std::uint64_t skipped_frames_ = 0;
   bool truth_connected_ = false, robot_connected_ = false, draw_arm_ = true;
   Eigen::Matrix<double, 6, 1> rest_joints_ = Eigen::Matrix<double, 6, 1>::Zero();
   std::optional<domain::RobotModel> robot_model_;

@@ -34,6 +34,7 @@
 #include <topspin/node.h>
 
 #include "sim_messages.h"
+#include "topspin/domain/ball_logo.h"
 #include "topspin/domain/ball_state.h"
 #include "topspin/domain/camera_model.h"
 #include "topspin/sim/observation_model.h"
@@ -58,6 +59,8 @@ class TruthBuffer {
     s.state.velocity = m.velocity;
     s.state.spin = m.spin;
     s.flight = m.flight;
+    if (m.orientation && m.orientation->coeffs().allFinite() && m.orientation->norm() > 0.5)
+      s.orientation = m.orientation->normalized();
     s.launch = m.note.starts_with(kTruthNoteLaunch);
     s.end = m.note.starts_with(kTruthNoteEnd);
     samples_.push_back(std::move(s));
@@ -78,6 +81,8 @@ class TruthBuffer {
     domain::BallState state;
     std::int64_t flight = -1;
     bool extrapolated = false;  // past the newest sample or across a launch
+    // table_from_ball at t (the truth's, turned on by the spin), where the truth has it.
+    std::optional<Eigen::Quaterniond> orientation;
   };
   // The ball at t, or nothing if no ball is in play at t. Past the newest sample the ball is
   // extrapolated with its velocity for at most max_extrapolation_s.
@@ -89,17 +94,22 @@ class TruthBuffer {
     const Sample& a = *std::prev(it);
     if (a.end) return std::nullopt;
     const double ts = t.to_seconds();
+    auto turned = [&](double spin_dt, const Eigen::Vector3d& spin) -> std::optional<Eigen::Quaterniond> {
+      if (!a.orientation) return std::nullopt;
+      return domain::rotate_by_spin(*a.orientation, spin, spin_dt);
+    };
     if (it == samples_.end() || it->launch) {
       const double dt = ts - a.state.t;
       if (dt > max_extrapolation_s) return std::nullopt;
-      Ball b{a.state, a.flight, dt > 0};
+      Ball b{a.state, a.flight, dt > 0, turned(dt, a.state.spin)};
       b.state.t = ts;
       b.state.position = a.state.position + a.state.velocity * dt;
       return b;
     }
     const Sample& c = *it;
-    if (a.t == t) return Ball{a.state, a.flight, false};
-    return Ball{interpolate(a.state, c.state, ts), a.flight, false};
+    if (a.t == t) return Ball{a.state, a.flight, false, a.orientation};
+    const double dt = ts - a.state.t;
+    return Ball{interpolate(a.state, c.state, ts), a.flight, false, turned(dt, 0.5 * (a.state.spin + c.state.spin))};
   }
 
   // Forgets samples that are no longer needed for times >= t (keeps the one at or before t).
@@ -113,6 +123,7 @@ class TruthBuffer {
     Time t;
     domain::BallState state;
     std::int64_t flight = -1;
+    std::optional<Eigen::Quaterniond> orientation;
     bool launch = false, end = false;
   };
   std::deque<Sample> samples_;

@@ -201,6 +201,34 @@ void CameraRenderer::dynamic_pass(const DynamicScene& dynamic, const cv::Rect& r
   }
 }
 
+namespace {
+
+// The ball's albedo seen along ray o + s d while it covers the ray over [lo, hi] of the exposure
+// (fractions): the mean over sub-times of ink or ball colour at the point the ray meets, in the
+// ball frame of that instant (the logo blurs with the ball's motion and its turning).
+Vector3f logo_albedo(const BallObject& ball, const Vector3d& o, const Vector3d& d, const Vector3d& p0,
+                     const Vector3d& wv, double t0, double exposure, double lo, double hi) {
+  constexpr int kSubTimes = 4;
+  const double r2 = ball.radius * ball.radius;
+  int inked = 0, seen = 0;
+  for (int k = 0; k < kSubTimes; ++k) {
+    const double tau = lo + (hi - lo) * (k + 0.5) / kSubTimes;
+    const Vector3d qc = p0 + wv * tau - o;
+    const double along = qc.dot(d);
+    const double perp2 = qc.squaredNorm() - along * along;
+    if (!(perp2 < r2)) continue;
+    const Vector3d n = (d * (along - std::sqrt(r2 - perp2)) - qc) / ball.radius;
+    const Eigen::Quaterniond q = ball.orientation_at(t0 + tau * exposure);
+    ++seen;
+    if (ball.logo->inked(q.conjugate() * n)) ++inked;
+  }
+  if (seen == 0) return ball.albedo;
+  const float f = static_cast<float>(inked) / static_cast<float>(seen);
+  return ball.albedo * (1 - f) + ball.logo_albedo * f;
+}
+
+}  // namespace
+
 void CameraRenderer::ball_pass(const DynamicScene& dynamic, const BallObject& ball, double t0, double exposure,
                                const cv::Rect& rect, const cv::Mat& under_image,
                                const std::vector<cv::Rect>& occluders, BallTruth& truth,
@@ -283,7 +311,8 @@ void CameraRenderer::ball_pass(const DynamicScene& dynamic, const BallObject& ba
           if (moving_near && dynamic.occluded(origin_, df, 0.0f, tf)) continue;
           const Vector3d hp = o + s_hit * d;
           const Vector3f normal = ((hp - cm) / r).cast<float>();
-          const Vector3f col = lab_.shade(hp.cast<float>(), normal, ball.albedo, false);
+          const Vector3f albedo = ball.logo ? logo_albedo(ball, o, d, p0, wv, t0, exposure, lo, hi) : ball.albedo;
+          const Vector3f col = lab_.shade(hp.cast<float>(), normal, albedo, false);
           pixel_cov += static_cast<float>(cov);
           pixel_col += static_cast<float>(cov) * col;
         }

@@ -425,6 +425,13 @@ std::string SceneObjects::validate() const {
     }
     if (!(ball->radius > 0) || !std::isfinite(ball->radius)) return "ball: radius must be finite and > 0";
     if (!albedo_ok(ball->albedo)) return "ball: albedo must be in [0, 1]";
+    if (ball->logo) {
+      if (const std::string why = ball->logo->validate(); !why.empty()) return "ball: " + why;
+      if (!albedo_ok(ball->logo_albedo)) return "ball: logo albedo must be in [0, 1]";
+      if (!ball->orientation.coeffs().allFinite() || std::abs(ball->orientation.norm() - 1.0) > 1e-6)
+        return "ball: orientation must be a unit quaternion";
+      if (!finite3(ball->angular_velocity)) return "ball: angular velocity must be finite";
+    }
   }
   for (std::size_t i = 0; i < capsules.size(); ++i) {
     const auto& c = capsules[i];

@@ -72,19 +72,19 @@ cameras:
         - [0.7777934537048601, -0.26677502679771964, 0.5690943932696418]
         - [0, -0.9054515801291596, -0.4244495683136079]
   - id: "overhead"
-    description: "Grasshopper3-like GS3-U3-23S6C, 1920x400 region, 5.86 um pixels, 8 mm lens (simulated)"
+    description: "Grasshopper3-like GS3-U3-23S6C, 1920x400 region, 5.86 um pixels, 12 mm lens (simulated)"
     image_size: [1920, 400]
     fps: 380
     exposure_s: 0.00025
     intrinsics:
-      fx: 1400
-      fy: 1400
+      fx: 2048
+      fy: 2048
       cx: 959.5
-      cy: 199.5
-      distortion: [-0.061, 0.042, 0, 0, 0]  # k1, k2, p1, p2, k3
+      cy: 20
+      distortion: [-0.032, 0.011, 0, 0, 0]  # k1, k2, p1, p2, k3
     table_from_camera:
       translation_m: [1.37, 0, 2.1]
       rotation:  # row-major; columns are the camera's x, y, z axes in the table frame
+        - [0, 1, 0]
         - [1, 0, 0]
-        - [0, -1, 0]
         - [0, 0, -1]

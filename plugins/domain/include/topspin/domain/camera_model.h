@@ -118,8 +118,8 @@ std::string camera_rig_to_yaml(const CameraRig& rig);
 
 // The simulated lab: cam0..cam3 Chameleon3-like (1280x1024, 150 fps, 2 ms, fx = fy = 1250 px,
 // mild barrel distortion) in the four ceiling corners, 2.75 m above the floor, each aimed at the
-// table centre; "overhead" Grasshopper3-like (1920x400 region, 380 fps, 0.25 ms, fx = fy = 1400
-// px) 2.1 m above the table centre, its long image side along the table's x axis.
+// table centre; "overhead" Grasshopper3-like (1920x400 region, 380 fps, 0.25 ms, fx = fy = 2048
+// px) 2.1 m above the table centre, its long image side across the table (the spin camera).
 CameraRig default_camera_rig();
 
 // Rotation (as table_from_camera) of a camera at `eye` looking at `target`, image x axis

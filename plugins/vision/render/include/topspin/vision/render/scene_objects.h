@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include "topspin/domain/ball_logo.h"
+
 namespace topspin::vision::render {
 
 // Which moving thing a primitive belongs to (ground truth for the evaluation categories).
@@ -36,17 +38,27 @@ inline Eigen::Vector3f racket_black() { return {0.02f, 0.02f, 0.02f}; }
 inline Eigen::Vector3f wood() { return {0.45f, 0.30f, 0.15f}; }
 inline Eigen::Vector3f skin() { return {0.60f, 0.36f, 0.26f}; }
 inline Eigen::Vector3f shirt() { return {0.06f, 0.07f, 0.12f}; }
+inline Eigen::Vector3f logo_ink() { return {0.04f, 0.03f, 0.03f}; }
 }  // namespace albedo
 
 // The ball: a sphere moving with constant velocity during the exposure. The state is given at
-// time_s; the renderer evaluates position + velocity * (t - time_s) over the exposure.
+// time_s; the renderer evaluates position + velocity * (t - time_s) over the exposure. With a
+// logo, the ball also turns at `angular_velocity` over the exposure (the logo is motion-blurred
+// by both), from `orientation` at time_s.
 struct BallObject {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // m, centre at time_s
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // m/s
   double time_s = 0;                                   // s
   double radius = 0.02;                                // m, 40 mm ball (ITTF)
   Eigen::Vector3f albedo = albedo::ball_orange();
+  std::optional<domain::BallLogo> logo;                // none: a plain ball
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // table_from_ball at time_s
+  Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();       // rad/s, table frame
+  Eigen::Vector3f logo_albedo = albedo::logo_ink();
   Eigen::Vector3d position_at(double t) const { return position + velocity * (t - time_s); }
+  Eigen::Quaterniond orientation_at(double t) const {
+    return domain::rotate_by_spin(orientation, angular_velocity, t - time_s);
+  }
 };
 
 // Cylinder with hemispherical caps between a and b (robot links, arms, fingers).
