@@ -5,5 +5,16 @@
 file(GLOB _vision_node_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 topspin_add_plugin(vision
   SOURCES ${_vision_node_sources}
-  LIBRARIES topspin_vision_lib topspin_vision_geometry_lib topspin_messages)
+  LIBRARIES topspin_vision_lib topspin_vision_geometry_lib topspin_logo_lib topspin_domain_params topspin_messages)
 target_compile_options(topspin_plugin_vision PRIVATE -Wall -Wextra)
+# The logo CNN (plugins/vision/logo_cnn, only where libtorch is found): the vision/LogoCnn node
+# (logo_cnn_node.cpp compiles to nothing without TOPSPIN_HAVE_LOGO_CNN) and, where the rendered
+# logo set is built too, the spin-train / spin-eval commands.
+if(TARGET topspin_logo_cnn_lib)
+  target_link_libraries(topspin_plugin_vision PRIVATE topspin_logo_cnn_lib)
+  target_compile_definitions(topspin_plugin_vision PRIVATE TOPSPIN_HAVE_LOGO_CNN=1)
+endif()
+if(TARGET topspin_logo_cnn_commands_lib)
+  target_link_libraries(topspin_plugin_vision PRIVATE topspin_logo_cnn_commands_lib)
+  target_compile_definitions(topspin_plugin_vision PRIVATE TOPSPIN_HAVE_SPIN_TRAIN=1)
+endif()
