@@ -5,7 +5,7 @@ topspin_add_test(ball_physics_test
   LABELS ball)
 topspin_add_test(ball_estimation_test
   SOURCES estimators_test.cpp spin_fit_test.cpp outlier_filter_test.cpp flight_segmenter_test.cpp
-          flight_tracker_test.cpp robustness_test.cpp
+          flight_tracker_test.cpp robustness_test.cpp logo_spin_fit_test.cpp
   LIBRARIES topspin_estimation_lib
   LABELS ball)
 topspin_add_test(ball_real_data_test

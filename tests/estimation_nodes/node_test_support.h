@@ -80,6 +80,49 @@ class ObservationPlayer final : public Node {
   std::size_t i_ = 0;
 };
 
+// Scripted logo observations (the logo methods' output) for the spin-from-logo nodes.
+struct ScriptedLogo {
+  double t = 0;                                          // s (stamp)
+  msg::LogoObservation logo;
+};
+inline std::map<std::string, std::vector<ScriptedLogo>>& logo_scripts() {
+  static std::map<std::string, std::vector<ScriptedLogo>> s;
+  return s;
+}
+
+// test/LogoPlayer: publishes the logo observations of logo_scripts()[script] at their stamps.
+class LogoPlayer final : public Node {
+ public:
+  static constexpr Output<msg::LogoObservation> kOut{"logo", "scripted logo observations"};
+  static NodeSpec spec() {
+    return NodeSpec("test/LogoPlayer", "plays a scripted list of logo observations")
+        .output(kOut)
+        .param(ParamSpec::text("script", "").doc("name in logo_scripts()"));
+  }
+  void configure(NodeContext& ctx) override { items_ = logo_scripts().at(ctx.params().text("script")); }
+  void start(NodeContext& ctx) override {
+    if (items_.empty()) {
+      ctx.finish();
+      return;
+    }
+    ctx.call_at(Time::from_seconds(items_.front().t), [this, &ctx] { play(ctx); });
+  }
+
+ private:
+  void play(NodeContext& ctx) {
+    while (i_ < items_.size() && Time::from_seconds(items_[i_].t) <= ctx.now()) {
+      ctx.publish(kOut, Time::from_seconds(items_[i_].t), items_[i_].logo);
+      ++i_;
+    }
+    if (i_ < items_.size())
+      ctx.call_at(Time::from_seconds(items_[i_].t), [this, &ctx] { play(ctx); });
+    else
+      ctx.finish();
+  }
+  std::vector<ScriptedLogo> items_;
+  std::size_t i_ = 0;
+};
+
 // The estimators' flight model integrated finely (0.1 ms RK4, bounce model of eq. 3.8),
 // sampled at `rate` from start.t, with Gaussian noise (seeded). Stops at the hitting plane.
 struct SyntheticFlight {
@@ -143,6 +186,7 @@ inline topspin::testing::TestRegistry& registry() {
   static topspin::testing::TestRegistry* r = [] {
     auto* reg = new topspin::testing::TestRegistry(&plugins());
     reg->add<ObservationPlayer>();
+    reg->add<LogoPlayer>();
     return reg;
   }();
   return *r;
