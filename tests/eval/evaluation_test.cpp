@@ -192,7 +192,7 @@ TEST(PredictionEvaluation, SpinClassificationByNearestMedian) {
   for (const auto& row : r.spin_rows) correct += row.correct;
   EXPECT_EQ(correct, s.at("all").correct);
   const std::string md = format_markdown(r, {});
-  EXPECT_NE(md.find("| backspin_medium | 100.0 % (20/20) | 58.0 % |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| backspin_medium | 100.0 % (20/20) | 84.0 % | 92.0 % | 94.0 % | 58.0 % |"), std::string::npos) << md;
 }
 
 TEST(PredictionEvaluation, BadOptionsAndOutOfOrderInput) {

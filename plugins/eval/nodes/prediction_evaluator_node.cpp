@@ -13,14 +13,22 @@
 //             spin          : topspin.SpinEstimate  fan-in, optional: spin sources to classify
 //             timing        : topspin.Scalar      fan-in, optional: compute time per update of
 //                             any node (label = node name)
+//             logo          : topspin.LogoObservation  fan-in, optional: logo methods to score per
+//                             crop against the truth's orientation (Table 4.3 analogue)
 //   params    cutoff_names / cutoff_x (default quarter 2.055 m, net 1.37 m), main_cutoff,
 //             spin_at, min_spin_confidence, plane_x, truth_from, display_names, source_order,
 //             spin_pairs, goal_sources, title, preamble, table_file, flights_csv, spin_csv, print_table,
-//             bounce_pre_window, bounce_post_window
+//             bounce_pre_window, bounce_post_window, logo_sources, true_spin_reference (the true
+//             spin classified as one more spin source, true_spin: how separable the labels are)
 //   summary   flights, flights_with_bounce, flights_with_plane; errors[source][cutoff][label]
 //             (hit_pos_mean_mm, hit_pos_median_mm, hit_pos_std_mm, hit_time_mean_ms, bounce_*,
 //             flights, no_prediction, hit_failed, bounce_failed); spin[source][label] (accuracy,
-//             correct, flights, missing, median_rev_s); timing_us[node] (count, mean, p50, p99, max)
+//             correct, flights, missing, median_rev_s, spin_error_rad_s_median); timing_us[node] (count,
+//             mean, p50, p99, max); logo[source] (crops, visibility_accuracy, vector_angle_deg_mean,
+//             geodesic_deg_mean); spin_sources[spin source]: the spin evaluation's summary per source
+//             (classification, spin_error_rad_s_median, and through logo_sources its logo method's
+//             vector_angle_deg_mean, geodesic_deg_mean, time_per_crop_ms_mean: absent where they do
+//             not apply)
 // Everything is kept until the run ends and evaluated in stop() (flights are joined by their
 // flight id; predictions and spins without one, or with an id the estimation nodes numbered
 // themselves (>= domain::kEstimatorFlightIdBase, ball_flight_id.h), by the truth flight whose
@@ -40,6 +48,7 @@
 #include "sim_messages.h"
 #include "topspin/domain/ball_flight_id.h"
 #include "topspin/eval/flight_truth.h"
+#include "topspin/eval/logo_evaluation.h"
 #include "topspin/eval/prediction_evaluation.h"
 #include "topspin/eval/report_tables.h"
 
@@ -90,6 +99,22 @@ std::vector<std::pair<std::string, std::string>> pairs_of(const std::vector<std:
   return out;
 }
 
+Json logo_json(const LogoSourceStats& st) {
+  Json j;
+  j["crops"] = st.scored;
+  j["unscored"] = st.unscored;
+  j["not_scorable"] = st.not_scorable;
+  j["truth_visible"] = st.truth_visible;
+  j["both_visible"] = st.both_visible;
+  j["visibility_accuracy"] = st.visibility_accuracy();
+  if (st.vector_angle_deg.n()) {
+    j["vector_angle_deg_mean"] = st.vector_angle_deg.mean();
+    j["vector_angle_deg_median"] = st.vector_angle_deg.median();
+  }
+  if (st.geodesic_deg.n()) j["geodesic_deg_mean"] = st.geodesic_deg.mean();
+  return j;
+}
+
 class PredictionEvaluatorNode final : public Node {
  public:
   static NodeSpec spec() {
@@ -100,6 +125,7 @@ class PredictionEvaluatorNode final : public Node {
     s.input(kSimLabels).input(kTruth).input(kObservations).input(kLabels);
     s.add_input(PortSpec{"spin", "topspin.SpinEstimate", "Spin estimates, one edge per spin source.", true, true});
     s.add_input(PortSpec{"timing", "topspin.Scalar", "Compute time per update [s] of any node (label = node).", true, true});
+    s.add_input(PortSpec{"logo", "topspin.LogoObservation", "Logo observations, one edge per logo method.", true, true});
     s.param(ParamSpec::texts("cutoff_names", {"quarter", "net"})
                 .doc("Names of the cutoffs: the prediction given the observations while the ball was at x >= cutoff_x."))
         .param(ParamSpec::reals("cutoff_x", {2.055, 1.37}).unit("m").range(-1, 4)
@@ -127,7 +153,13 @@ class PredictionEvaluatorNode final : public Node {
         .param(ParamSpec::path("table_file", "").doc("Markdown file with the tables; empty: none."))
         .param(ParamSpec::path("flights_csv", "").doc("CSV, one row per flight x source x cutoff; empty: none."))
         .param(ParamSpec::path("spin_csv", "").doc("CSV, one row per flight x spin source; empty: none."))
-        .param(ParamSpec::boolean("print_table", true).doc("Print the markdown tables to standard output at the end."));
+        .param(ParamSpec::boolean("print_table", true).doc("Print the markdown tables to standard output at the end."))
+        .param(ParamSpec::boolean("true_spin_reference", true)
+                   .doc("Classify the simulator's true spin too (spin source 'true_spin'): the best any spin "
+                        "estimate can do on these settings."))
+        .param(ParamSpec::texts("logo_sources", {})
+                   .doc("'spin_source=logo_source' pairs: the logo method a spin source rests on (its per-crop figures "
+                        "and time per crop go into the spin source's summary)."));
     return s;
   }
 
@@ -166,6 +198,21 @@ class PredictionEvaluatorNode final : public Node {
     flights_csv_ = p.text("flights_csv");
     spin_csv_ = p.text("spin_csv");
     print_ = p.boolean("print_table");
+    true_spin_reference_ = p.boolean("true_spin_reference");
+    if (!report_.display_names.count(kTrueSpin)) report_.display_names[kTrueSpin] = "true spin (reference)";
+    for (const auto& [spin, logo] : pairs_of(p.texts("logo_sources"), ctx.name(), "logo_sources")) logo_of_[spin] = logo;
+    ctx.on_packet_from("logo", [this](const Packet& pk, const std::string& from) {
+      const auto& m = pk.get<msg::LogoObservation>();
+      LogoRecord r;
+      r.stamp = pk.stamp.to_seconds();
+      r.visible = m.visible();
+      r.scorable = m.status == msg::LogoObservation::Status::kVisible ||
+                   m.status == msg::LogoObservation::Status::kNotVisible;
+      r.logo_view = m.logo_view;
+      r.view_from_ball = m.view_from_ball;
+      r.table_from_view = m.table_from_view;
+      logo_eval_.add(source_name(from, "logo"), r);
+    });
 
     ctx.on_packet_from("predictions", [this](const Packet& pk, const std::string& from) {
       const auto& t = pk.get<msg::PredictedTrajectory>();
@@ -215,6 +262,7 @@ class PredictionEvaluatorNode final : public Node {
         return;
       }
       add_sample(truth_tracks_[s.flight], stamp, s.position);
+      if (s.orientation) logo_eval_.add_truth(stamp.to_seconds(), *s.orientation, s.spin);
     });
     ctx.on(kObservations, [this, &ctx](const msg::BallObservation& o, Time stamp) {
       if (o.flight < 0 || !o.position.allFinite()) {
@@ -240,9 +288,14 @@ class PredictionEvaluatorNode final : public Node {
       const std::int64_t f = eval_->flight_at(r.stamp);
       if (f >= 0) eval_->add_spin(source, f, r);
     }
+    // The true spin classified like the estimates: how far the settings' spins are apart at all.
+    if (true_spin_reference_ && spins_ > 0) {
+      for (const auto& [id, t] : eval_->truths())
+        if (t.spin && t.start_time) eval_->add_spin(kTrueSpin, id, SpinRecord{*t.start_time, *t.spin, 1.0});
+    }
     const EvaluationResult res = eval_->evaluate();
     report_summary(ctx, res);
-    const std::string md = format_markdown(res, report_);
+    const std::string md = format_markdown(res, report_) + format_logo_markdown(logo_eval_.stats(), res.timing, report_);
     if (!table_file_.empty()) write_file(ctx, table_file_, md);
     if (!flights_csv_.empty()) {
       std::ostringstream s;
@@ -371,9 +424,34 @@ class PredictionEvaluatorNode final : public Node {
           const Eigen::Vector3d m = s.median / (2 * M_PI);
           j["median_rev_s"] = Json::array({m.x(), m.y(), m.z()});
         }
+        if (s.spin_error.n()) j["spin_error_rad_s_median"] = s.spin_error.median();
         spin[source][label] = j;
       }
     ctx.report("spin", spin);
+    Json logo = Json::object();
+    for (const auto& [source, st] : logo_eval_.stats()) logo[source] = logo_json(st);
+    ctx.report("logo", logo);
+    // Per spin source, the figures of the spin evaluation in one place.
+    Json by_source = Json::object();
+    for (const auto& source : r.spin_sources) {
+      Json j = Json::object();
+      const auto it = r.spin.find(source);
+      if (it != r.spin.end() && it->second.count("all")) {
+        const SpinLabelStats& all = it->second.at("all");
+        if (all.flights) j["classification"] = all.accuracy();
+        if (all.spin_error.n()) j["spin_error_rad_s_median"] = all.spin_error.median();
+      }
+      if (const auto l = logo_of_.find(source); l != logo_of_.end()) {
+        if (const auto st = logo_eval_.stats().find(l->second); st != logo_eval_.stats().end()) {
+          if (st->second.vector_angle_deg.n()) j["vector_angle_deg_mean"] = st->second.vector_angle_deg.mean();
+          if (st->second.geodesic_deg.n()) j["geodesic_deg_mean"] = st->second.geodesic_deg.mean();
+        }
+        if (const auto t = r.timing.find(l->second); t != r.timing.end()) j["time_per_crop_ms_mean"] = t->second.mean_us / 1000;
+        j["logo_source"] = l->second;
+      }
+      by_source[source] = j;
+    }
+    ctx.report("spin_sources", by_source);
     Json timing = Json::object();
     for (const auto& [source, t] : r.timing)
       timing[source] = {{"count", t.count}, {"mean", t.mean_us}, {"p50", t.p50_us}, {"p99", t.p99_us}, {"max", t.max_us}};
@@ -382,7 +460,11 @@ class PredictionEvaluatorNode final : public Node {
     if (!flights_csv_.empty()) ctx.report("flights_csv", flights_csv_);
   }
 
+  static constexpr const char* kTrueSpin = "true_spin";
   std::optional<PredictionEvaluation> eval_;
+  LogoEvaluation logo_eval_;
+  bool true_spin_reference_ = true;
+  std::map<std::string, std::string> logo_of_;  // spin source -> its logo method
   ReportOptions report_;
   BounceMeasureOptions bounce_opts_;
   std::string truth_from_, table_file_, flights_csv_, spin_csv_;

@@ -1,6 +1,7 @@
 #include "topspin/eval/dissertation_reference.h"
 
 #include <algorithm>
+#include <array>
 #include <map>
 
 namespace topspin::eval {
@@ -46,6 +47,30 @@ std::optional<double> dissertation_table_4_4_trajectory(const std::string& s) {
   auto it = kRows.find(s);
   if (it == kRows.end()) return std::nullopt;
   return it->second;
+}
+
+std::optional<double> dissertation_table_4_4(SpinMethod method, const std::string& s) {
+  // Columns: background subtraction, + segment fit, CNN, trajectory fitting.
+  static const std::map<std::string, std::array<double, 4>> kRows = {
+      {"backspin_low", {88.0, 94.0, 96.0, 100.0}},   {"backspin_medium", {84.0, 92.0, 94.0, 58.0}},
+      {"backspin_high", {70.0, 86.0, 80.0, 60.0}},   {"sidespin_low", {94.0, 98.0, 98.0, 100.0}},
+      {"sidespin_medium", {68.0, 58.0, 74.0, 94.0}}, {"sidespin_high", {60.0, 68.0, 66.0, 100.0}},
+      {"topspin_low", {84.0, 90.0, 88.0, 86.0}},     {"topspin_medium", {78.0, 86.0, 88.0, 96.0}},
+      {"topspin_high", {90.0, 96.0, 96.0, 100.0}},   {"all", {79.6, 85.3, 86.7, 88.2}},
+  };
+  auto it = kRows.find(s);
+  if (it == kRows.end()) return std::nullopt;
+  return it->second[static_cast<std::size_t>(method)];
+}
+
+Table43Row dissertation_table_4_3(SpinMethod method) {
+  switch (method) {
+    case SpinMethod::kBackgroundSubtraction: return {std::nullopt, 5.77, 0.3, "CPU"};
+    case SpinMethod::kSegmentFit: return {std::nullopt, 5.06, 0.3, "CPU"};
+    case SpinMethod::kCnn: return {20.14, 4.23, 3.7, "GPU"};
+    case SpinMethod::kTrajectory: break;
+  }
+  return {std::nullopt, 0.0, 0.0, ""};
 }
 
 }  // namespace topspin::eval

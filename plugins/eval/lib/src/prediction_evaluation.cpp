@@ -273,6 +273,7 @@ EvaluationResult PredictionEvaluation::evaluate() const {
           auto& st = stats[key];
           ++st.flights;
           st.correct += row.correct;
+          if (row.truth && row.truth->spin) st.spin_error.values.push_back((s->spin - *row.truth->spin).norm());
         }
       }
     }

@@ -171,10 +171,10 @@ std::string format_markdown(const EvaluationResult& r, const ReportOptions& o) {
   if (!r.spin_sources.empty()) {
     md << "## Spin classification by the nearest label median (Table 4.4 analogue)\n\n| label |";
     for (const auto& s : r.spin_sources) md << " " << shown(o, s) << " |";
-    if (settings) md << " dissertation (trajectory fitting) |";
+    if (settings) md << " dissertation: bg. subtraction | + segment fit | CNN | trajectory fitting |";
     md << "\n|---|";
     for (std::size_t i = 0; i < r.spin_sources.size(); ++i) md << "---|";
-    if (settings) md << "---|";
+    if (settings) md << "---|---|---|---|";
     md << "\n";
     for (const auto& label : rows) {
       md << "| " << label << " |";
@@ -194,10 +194,39 @@ std::string format_markdown(const EvaluationResult& r, const ReportOptions& o) {
         md << ") |";
       }
       if (settings) {
-        const auto ref = dissertation_table_4_4_trajectory(label);
-        md << " " << (ref ? fmt("%.1f %%", *ref) : "") << " |";
+        for (SpinMethod m : {SpinMethod::kBackgroundSubtraction, SpinMethod::kSegmentFit, SpinMethod::kCnn,
+                             SpinMethod::kTrajectory}) {
+          const auto ref = dissertation_table_4_4(m, label);
+          md << " " << (ref ? fmt("%.1f %%", *ref) : "") << " |";
+        }
       }
       md << "\n";
+    }
+    // The spin against the truth (the simulator knows it; the dissertation's machine did not).
+    bool any_error = false;
+    for (const auto& [src, by_label] : r.spin)
+      for (const auto& [label, st] : by_label) any_error |= st.spin_error.n() > 0;
+    if (any_error) {
+      md << "\n## Spin error against the truth [rad/s]\n\nMedian (mean) of |w - w_true|, w_true the true spin just "
+            "before the bounce, the estimate taken as for the classification.\n\n| label |";
+      for (const auto& src : r.spin_sources) md << " " << shown(o, src) << " |";
+      md << "\n|---|";
+      for (std::size_t i = 0; i < r.spin_sources.size(); ++i) md << "---|";
+      md << "\n";
+      for (const auto& label : rows) {
+        md << "| " << label << " |";
+        for (const auto& src : r.spin_sources) {
+          auto it = r.spin.find(src);
+          const SpinLabelStats* st = nullptr;
+          if (it != r.spin.end() && it->second.count(label)) st = &it->second.at(label);
+          if (!st || st->spin_error.n() == 0) {
+            md << " – |";
+            continue;
+          }
+          md << " " << fmt("%.1f", st->spin_error.median()) << " (" << fmt("%.1f", st->spin_error.mean()) << ") |";
+        }
+        md << "\n";
+      }
     }
     md << "\n## Spin medians per label [rev/s] (Table 4.5 analogue)\n\n| label |";
     for (const auto& s : r.spin_sources) md << " " << shown(o, s) << " (x, y, z) |";
@@ -267,6 +296,30 @@ void write_spin_rows_csv(std::ostream& out, const EvaluationResult& r) {
         << csv_text(row.predicted) << ',' << (row.correct ? 1 : 0) << ',' << (t ? csv_num(row.truth->spin->x()) : "")
         << ',' << (t ? csv_num(row.truth->spin->y()) : "") << ',' << (t ? csv_num(row.truth->spin->z()) : "") << '\n';
   }
+}
+
+std::string format_logo_markdown(const std::map<std::string, LogoSourceStats>& logo,
+                                 const std::map<std::string, TimingStats>& timing, const ReportOptions& o) {
+  std::ostringstream md;
+  if (logo.empty()) return "";
+  md << "## Logo per crop (Table 4.3 analogue)\n\nVector angle: between the found and the true logo centre, over crops "
+        "where both say the logo faces the camera; geodesic: SO(3) distance of the estimated and the true pose (methods "
+        "that estimate it); visibility: the method's verdict against the truth's (logo centre on the camera's half). "
+        "Time per crop: the node's compute time (this machine's CPU).\n\n"
+        "| method | crops | truth visible | both visible | visibility correct | vector angle mean [deg] | median [deg] | "
+        "geodesic mean [deg] | time per crop [ms] |\n|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [src, st] : logo) {
+    md << "| " << shown(o, src) << " | " << st.scored << " | " << st.truth_visible << " | " << st.both_visible << " | "
+       << fmt("%.1f %%", 100 * st.visibility_accuracy()) << " | "
+       << (st.vector_angle_deg.n() ? fmt("%.2f", st.vector_angle_deg.mean()) : std::string("–")) << " | "
+       << (st.vector_angle_deg.n() ? fmt("%.2f", st.vector_angle_deg.median()) : std::string("–")) << " | "
+       << (st.geodesic_deg.n() ? fmt("%.2f", st.geodesic_deg.mean()) : std::string("–")) << " | ";
+    auto t = timing.find(src);
+    md << (t != timing.end() ? fmt("%.3f", t->second.mean_us / 1000) : std::string("–")) << " |\n";
+  }
+  md << "| dissertation: image processing (+ segment fit) | | | | | 5.77 (5.06) | | – | 0.3 (CPU) |\n"
+        "| dissertation: CNN | | | | 96 % | 4.23 | | 20.14 | 3.7 (GPU) |\n\n";
+  return md.str();
 }
 
 }  // namespace topspin::eval

@@ -6,7 +6,11 @@
 //              fit, the Levenberg-Marquardt optimisation and the EKF;
 //   Table III  (Appendix B) bounce-point error [mm] with the fitted spin and without spin, 10
 //              trajectories per setting (mean and standard deviation);
-//   Table 4.4  spin classification accuracy of the trajectory (Magnus) fitting [%].
+//   Table 4.4  spin classification accuracy [%] of the four methods: background subtraction,
+//              background subtraction + segment fit, CNN, trajectory (Magnus) fitting;
+//   Table 4.3  per-image logo results: vector angle error [deg] of the image processing
+//              pipeline (with the segment fit; 5.77 without it, Appendix B V) and of the CNN,
+//              the CNN's geodesic error [deg], time per image [ms].
 #pragma once
 
 #include <optional>
@@ -25,5 +29,16 @@ struct Table3Row {
 std::optional<Table46Row> dissertation_table_4_6(const std::string& setting);
 std::optional<Table3Row> dissertation_table_iii(const std::string& setting);
 std::optional<double> dissertation_table_4_4_trajectory(const std::string& setting);  // percent
+
+enum class SpinMethod { kBackgroundSubtraction, kSegmentFit, kCnn, kTrajectory };
+// Table 4.4 [%] for a method and a setting, or "all" for the method's total.
+std::optional<double> dissertation_table_4_4(SpinMethod method, const std::string& setting);
+struct Table43Row {
+  std::optional<double> geodesic_deg;
+  double vector_angle_deg;
+  double time_ms;
+  const char* hardware;
+};
+Table43Row dissertation_table_4_3(SpinMethod method);  // kBackgroundSubtraction, kSegmentFit or kCnn
 
 }  // namespace topspin::eval

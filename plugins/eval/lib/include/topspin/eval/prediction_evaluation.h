@@ -15,8 +15,9 @@
 //   Tables 1-2), bounce-point error [m] (distance on the table plane, x-y) and time error [s]
 //   (Appendix A Table 1-2, Table III); counts of flights, of flights without any prediction
 //   before the cutoff, and of predictions that give no hitting point / no bounce (failed);
-//   per spin source and label: the element-wise median spin (Table 4.5) and the accuracy of
-//   classifying each flight's spin by the nearest label median (Table 4.4); per timing source:
+//   per spin source and label: the element-wise median spin (Table 4.5), the accuracy of
+//   classifying each flight's spin by the nearest label median (Table 4.4) and the error of the
+//   spin against the true spin just before the bounce [rad/s]; per timing source:
 //   mean, p50, p99, max compute time per update; one FlightRow per flight, source and cutoff.
 // The prediction "given observations up to cutoff c" is the last one of the source whose stamp
 // is at or before the time the true ball passed x = x_c (flying toward -x), skipping
@@ -123,6 +124,7 @@ struct SpinLabelStats {
   int missing = 0;   // with a label but no usable spin estimate
   int correct = 0;
   Eigen::Vector3d median = Eigen::Vector3d::Zero();  // rad/s
+  Stat spin_error;   // |w - w_true| [rad/s], flights whose truth has a spin (before the bounce)
   double accuracy() const { return flights > 0 ? static_cast<double>(correct) / flights : 0.0; }
 };
 

@@ -13,7 +13,9 @@
 //      ratio without/with spin and the dissertation's figures;
 //   4. spin classification by the nearest label median (Table 4.4 analogue) and the medians in
 //      rev/s (Table 4.5 analogue);
-//   5. compute time per update of every timing source (mean, p50, p99, max in microseconds).
+//   5. compute time per update of every timing source (mean, p50, p99, max in microseconds);
+//   with the truth's spin, the spin error against it per label (median and mean, rad/s).
+// format_logo_markdown: the logo methods per crop (Table 4.3 analogue).
 // write_flight_rows_csv / write_spin_rows_csv: one row per flight x source x cutoff (errors,
 // predicted and true bounce and hitting point), one row per flight x spin source.
 #pragma once
@@ -24,6 +26,7 @@
 #include <utility>
 #include <vector>
 
+#include "topspin/eval/logo_evaluation.h"
 #include "topspin/eval/prediction_evaluation.h"
 
 namespace topspin::eval {
@@ -50,5 +53,9 @@ struct ReportOptions {
 std::string format_markdown(const EvaluationResult& result, const ReportOptions& options);
 void write_flight_rows_csv(std::ostream& out, const EvaluationResult& result);
 void write_spin_rows_csv(std::ostream& out, const EvaluationResult& result);
+// The Table 4.3 analogue of the logo sources (empty without any), with their time per crop from
+// the timing sources of the same names.
+std::string format_logo_markdown(const std::map<std::string, LogoSourceStats>& logo,
+                                 const std::map<std::string, TimingStats>& timing, const ReportOptions& options);
 
 }  // namespace topspin::eval
