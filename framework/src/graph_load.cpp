@@ -9,7 +9,8 @@
 //      wins), `name: ~` removes a node and every edge touching it, a named edge replaces the
 //      base's edge of that name, `{name: x, remove: true}` removes it. A node or edge that F
 //      defines and one of F's own fragments also defines is an error.
-// Overrides are then merged like a last extending file holding one value each.
+// Overrides are then merged like a last extending file holding one value each; `--set @FILE`
+// merges a whole file (an overlay: include, settings, nodes, edges, no extends) the same way.
 #include <fmt/format.h>
 
 #include <cerrno>
@@ -245,6 +246,10 @@ class Loader {
   }
 
   Layer compose_root(const YNode& root, int src, Role role);
+  // A file's own content (include, settings, nodes, edges) merged over `out`.
+  void apply_body(Layer& out, const YNode& root, int src, Role role);
+  // `--set @FILE`: FILE's content merged over the composed graph, as if FILE extended it.
+  void apply_overlay_file(const std::string& written, const Loc& at, Layer& layer);
   void apply_settings(Layer& out, const YNode& value);
   void apply_nodes(Layer& out, const YNode& value, int tag);
   void apply_edges(Layer& out, const YNode& value, int tag);
@@ -288,7 +293,11 @@ Layer Loader::compose_root(const YNode& root, int src, Role role) {
         fatal.error(e->loc, "extends: expects one file name, not " + describe_value(*e));
     }
   }
+  apply_body(out, root, src, role);
+  return out;
+}
 
+void Loader::apply_body(Layer& out, const YNode& root, int src, Role role) {
   const int tag = fresh_tag();
   if (const YNode* inc = root.find("include")) {
     std::vector<const YNode*> files;
@@ -312,7 +321,6 @@ Layer Loader::compose_root(const YNode& root, int src, Role role) {
   }
   if (const YNode* n = root.find("nodes")) apply_nodes(out, *n, tag);
   if (const YNode* e = root.find("edges")) apply_edges(out, *e, tag);
-  return out;
 }
 
 void Loader::apply_settings(Layer& out, const YNode& value) {
@@ -491,11 +499,56 @@ YPtr overlay(const std::vector<Segment>& path, std::size_t from, YPtr value) {
   return value;
 }
 
+void Loader::apply_overlay_file(const std::string& written, const Loc& at, Layer& layer) {
+  if (written.empty()) {
+    fatal.error(at, "--set @FILE: the file name is empty");
+    return;
+  }
+  fs::path abs = fs::path(written).is_absolute() ? fs::path(written) : fs::path(current_dir()) / written;
+  abs = abs.lexically_normal();
+  const std::string canon = canonical(abs);
+  if (auto it = loaded_.find(canon); it != loaded_.end()) {
+    fatal.error(at, fmt::format("{} is already part of this graph (loaded at {}); a file is loaded only once",
+                                quote(written), it->second));
+    return;
+  }
+  std::string content, why;
+  if (!read_text_file(abs, content, why)) {
+    fatal.error(at, fmt::format("cannot read {} (resolved to {}): {}", quote(written), abs.string(), why));
+    return;
+  }
+  const int src = add_source(written, abs.parent_path().string(), canon, content);
+  loaded_[canon] = where(at);
+  YPtr root = parse_yaml(content, src, 0, fatal, deferred);
+  if (!root || root->is_null()) return;
+  if (!root->is_mapping()) {
+    fatal.error(root->loc, "an overlay is a mapping with the keys include, settings, nodes and edges; this one is " +
+                               describe_value(*root));
+    return;
+  }
+  for (const auto& [k, v] : root->entries) {
+    if (k->text == "extends") {
+      fatal.error(k->loc, "an overlay (--set @FILE) is merged over the graph being run and brings no base of its "
+                          "own: remove extends:");
+      return;
+    }
+    if (!contains(top_level_keys(), k->text))
+      deferred.error(k->loc, "unknown top-level key " + quote(k->text) + suggest(k->text, top_level_keys()));
+  }
+  chain_.emplace_back(canon, written);
+  apply_body(layer, *root, src, Role::kMain);
+  chain_.pop_back();
+}
+
 void Loader::apply_override(const std::string& text, Layer& layer) {
   const int src = add_source("<command line>", current_dir(), "", text.empty() ? std::string_view(" ") : text);
   const Loc start{src, 1, 1};
   if (text.find('\n') != std::string::npos || text.find('\r') != std::string::npos) {
     fatal.error(start, "an override is one line: path=value");
+    return;
+  }
+  if (!text.empty() && text[0] == '@') {
+    apply_overlay_file(text.substr(1), start, layer);
     return;
   }
   const auto eq = text.find('=');

@@ -251,6 +251,36 @@ TEST(GraphOverrides, ErrorsPointIntoTheOverrideText) {
   EXPECT_DIAG(empty[0], "<command line>", 1, 7, "empty name in the override path 'nodes..type'");
 }
 
+TEST(GraphOverrides, AnOverlayFileMergesLikeAnExtendingFile) {
+  TempDir dir;
+  dir.write("base.yaml", kBase);
+  dir.write("probe.yaml", "nodes:\n  p: {type: test/Probe}\nedges:\n  - {from: f.out, to: p.in, name: fp}\n");
+  const std::string overlay = dir.write("overlay.yaml",
+                                        "include: [probe.yaml]\n"
+                                        "settings: {seed: 9}\n"
+                                        "nodes:\n"
+                                        "  t: {params: {count: 4}}\n"
+                                        "edges:\n"
+                                        "  - {name: fc, from: f.out, to: c.in, queue: 2}\n");
+  const auto g = load_file(dir.write("exp.yaml", "extends: base.yaml\n"), {"@" + overlay, "nodes.t.params.period=0.25"});
+  EXPECT_EQ(g.settings.seed, 9u);
+  EXPECT_EQ(g.nodes[0].params.integer("count"), 4);
+  EXPECT_EQ(g.nodes[0].params.real("period"), 0.25);  // a later override still applies
+  EXPECT_THAT(node_names(g), ElementsAre("t", "f", "c", "p"));
+  EXPECT_THAT(edge_names(g), ElementsAre("tf", "fc", "fp"));
+  EXPECT_EQ(g.edges[1].queue_size, 2u);
+  EXPECT_EQ(g.edges[1].where.file, overlay);
+
+  // An overlay brings no base; a missing one is named.
+  const std::string based = dir.write("based.yaml", "extends: base.yaml\nnodes:\n  t: {params: {count: 2}}\n");
+  const auto d = file_errors((dir.path() / "exp.yaml").string(), {"@" + based});
+  ASSERT_THAT(d, SizeIs(1));
+  EXPECT_DIAG(d[0], based, 1, 1, "an overlay (--set @FILE) is merged over the graph being run and brings no base");
+  const auto missing = file_errors((dir.path() / "exp.yaml").string(), {"@" + (dir.path() / "nope.yaml").string()});
+  ASSERT_THAT(missing, SizeIs(1));
+  EXPECT_DIAG(missing[0], "<command line>", 1, 1, "cannot read");
+}
+
 TEST(GraphOverrides, RemoveANodeFromTheCommandLine) {
   const auto g = load_ok(
       "nodes:\n  t: {type: test/Ticker}\n  c: {type: test/Counter}\n  x: {type: test/Probe}\nedges:\n"
