@@ -195,6 +195,34 @@ TEST(PredictionEvaluation, SpinClassificationByNearestMedian) {
   EXPECT_NE(md.find("| backspin_medium | 100.0 % (20/20) | 84.0 % | 92.0 % | 94.0 % | 58.0 % |"), std::string::npos) << md;
 }
 
+TEST(PredictionEvaluation, SpinErrorAgainstTheTruthAtItsOwnCutoff) {
+  EvaluationOptions o;
+  o.spin_at = "bounce";
+  o.spin_error_at = "net";
+  PredictionEvaluation ev(o);
+  for (std::int64_t id = 1; id <= 10; ++id) {
+    FlightTruth& t = ev.truth(id);
+    t.label = id % 2 ? "topspin_high" : "backspin_medium";
+    t.has_bounce = true;
+    t.bounce_time = 1.0;
+    t.cutoff_times = {0.6, 0.8};  // quarter, net
+    t.spin = Eigen::Vector3d(0, id % 2 ? -150.0 : 120.0, 0);
+    // 12 rad/s off before the net, 3 rad/s off at the bounce.
+    ev.add_spin("logo", id, SpinRecord{0.7, *t.spin + Eigen::Vector3d(12, 0, 0), 0.9});
+    ev.add_spin("logo", id, SpinRecord{0.9, *t.spin + Eigen::Vector3d(0, 3, 0), 0.9});
+  }
+  const EvaluationResult r = ev.evaluate();
+  const auto& all = r.spin.at("logo").at("all");
+  EXPECT_EQ(all.correct, 10);
+  ASSERT_EQ(all.spin_error.n(), 10u);
+  EXPECT_NEAR(all.spin_error.median(), 12.0, 1e-9);  // the estimate at the net, not the bounce's
+  const std::string md = format_markdown(r, {});
+  EXPECT_NE(md.find("## Spin error against the truth [rad/s]"), std::string::npos) << md;
+  EXPECT_NE(md.find("| all | 12.0 (12.0) |"), std::string::npos) << md;
+  o.spin_error_at = "middle";
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+}
+
 TEST(PredictionEvaluation, BadOptionsAndOutOfOrderInput) {
   EvaluationOptions o;
   o.spin_at = "middle";

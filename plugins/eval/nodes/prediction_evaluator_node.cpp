@@ -16,7 +16,7 @@
 //             logo          : topspin.LogoObservation  fan-in, optional: logo methods to score per
 //                             crop against the truth's orientation (Table 4.3 analogue)
 //   params    cutoff_names / cutoff_x (default quarter 2.055 m, net 1.37 m), main_cutoff,
-//             spin_at, min_spin_confidence, plane_x, truth_from, display_names, source_order,
+//             spin_at, spin_error_at, min_spin_confidence, plane_x, truth_from, display_names, source_order,
 //             spin_pairs, goal_sources, title, preamble, table_file, flights_csv, spin_csv, print_table,
 //             bounce_pre_window, bounce_post_window, logo_sources, true_spin_reference (the true
 //             spin classified as one more spin source, true_spin: how separable the labels are)
@@ -133,6 +133,9 @@ class PredictionEvaluatorNode final : public Node {
         .param(ParamSpec::text("main_cutoff", "net").doc("Cutoff of the Table 4.6 and Table III analogues."))
         .param(ParamSpec::text("spin_at", "bounce")
                    .doc("When a flight's spin is classified: 'bounce' (all pre-bounce observations) or a cutoff name."))
+        .param(ParamSpec::text("spin_error_at", "")
+                   .doc("When a flight's spin is compared with the true spin (the error): 'bounce', a cutoff name, or "
+                        "empty: as spin_at."))
         .param(ParamSpec::real("min_spin_confidence", 0.0).range(0, 1).doc("Smallest confidence of a classified spin."))
         .param(ParamSpec::real("plane_x", 0.1).unit("m").range(-1, 2.74)
                    .doc("Hitting plane x (truth from recorded flights and tracks; headings)."))
@@ -173,6 +176,7 @@ class PredictionEvaluatorNode final : public Node {
     eo.cutoffs.clear();
     for (std::size_t i = 0; i < names.size(); ++i) eo.cutoffs.push_back({names[i], xs[i]});
     eo.spin_at = p.text("spin_at");
+    eo.spin_error_at = p.text("spin_error_at");
     eo.min_spin_confidence = p.real("min_spin_confidence");
     try {
       eval_.emplace(eo);

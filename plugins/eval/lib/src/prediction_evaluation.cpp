@@ -42,6 +42,9 @@ void EvaluationOptions::validate() const {
   }
   if (spin_at != "bounce" && !names.count(spin_at))
     throw std::invalid_argument("EvaluationOptions: spin_at must be 'bounce' or a cutoff name, not '" + spin_at + "'");
+  if (!spin_error_at.empty() && spin_error_at != "bounce" && !names.count(spin_error_at))
+    throw std::invalid_argument("EvaluationOptions: spin_error_at must be empty, 'bounce' or a cutoff name, not '" +
+                                spin_error_at + "'");
   if (!(min_spin_confidence >= 0 && min_spin_confidence <= 1))
     throw std::invalid_argument("EvaluationOptions: min_spin_confidence must be in [0, 1]");
 }
@@ -206,31 +209,41 @@ EvaluationResult PredictionEvaluation::evaluate() const {
     }
   }
 
-  // Spin classification by the nearest label median (Table 4.4).
-  int spin_cut = -1;
-  for (std::size_t i = 0; i < options_.cutoffs.size(); ++i)
-    if (options_.cutoffs[i].name == options_.spin_at) spin_cut = static_cast<int>(i);
+  // Spin classification by the nearest label median (Table 4.4), and the spin error.
+  auto cut_index = [this](const std::string& name) {
+    for (std::size_t i = 0; i < options_.cutoffs.size(); ++i)
+      if (options_.cutoffs[i].name == name) return static_cast<int>(i);
+    return -1;
+  };
+  const int spin_cut = cut_index(options_.spin_at);
+  const int error_cut = cut_index(options_.spin_error_at.empty() ? options_.spin_at : options_.spin_error_at);
+  const bool error_at_bounce = (options_.spin_error_at.empty() ? options_.spin_at : options_.spin_error_at) == "bounce";
+  // The last usable estimate of a flight at the cutoff (or its bounce, or its end).
+  auto pick = [this](const std::map<std::int64_t, std::vector<SpinRecord>>& by_flight, std::int64_t id,
+                     const FlightTruth& truth, int cut, bool at_bounce) -> const SpinRecord* {
+    std::optional<double> t_pick;
+    if (!at_bounce && cut >= 0) {
+      t_pick = truth.cutoff_times[static_cast<std::size_t>(cut)];
+    } else if (truth.has_bounce) {
+      t_pick = truth.bounce_time;
+    } else {
+      t_pick = truth.end_time;
+    }
+    auto it = by_flight.find(id);
+    if (!t_pick || it == by_flight.end()) return nullptr;
+    const double min_conf = options_.min_spin_confidence;
+    return last_before(it->second, *t_pick, [min_conf](const SpinRecord& x) { return x.confidence >= min_conf; });
+  };
   for (const auto& source : r.spin_sources) {
     const auto& by_flight = spins_.at(source);
     std::map<std::string, std::vector<std::pair<std::int64_t, const SpinRecord*>>> picked;
     std::map<std::int64_t, const FlightTruth*> truth_of;
+    std::map<std::int64_t, const SpinRecord*> for_error;
     auto& stats = r.spin[source];
     for (const auto& [id, truth] : truths_) {
       if (truth.label.empty()) continue;
-      std::optional<double> t_pick;
-      if (spin_cut >= 0) {
-        t_pick = truth.cutoff_times[static_cast<std::size_t>(spin_cut)];
-      } else if (truth.has_bounce) {
-        t_pick = truth.bounce_time;
-      } else {
-        t_pick = truth.end_time;
-      }
-      const SpinRecord* s = nullptr;
-      auto it = by_flight.find(id);
-      if (t_pick && it != by_flight.end()) {
-        const double min_conf = options_.min_spin_confidence;
-        s = last_before(it->second, *t_pick, [min_conf](const SpinRecord& x) { return x.confidence >= min_conf; });
-      }
+      const SpinRecord* s = pick(by_flight, id, truth, spin_cut, options_.spin_at == "bounce");
+      if (const SpinRecord* e = pick(by_flight, id, truth, error_cut, error_at_bounce)) for_error[id] = e;
       if (!s) {
         ++stats[truth.label].missing;
         ++stats["all"].missing;
@@ -273,7 +286,9 @@ EvaluationResult PredictionEvaluation::evaluate() const {
           auto& st = stats[key];
           ++st.flights;
           st.correct += row.correct;
-          if (row.truth && row.truth->spin) st.spin_error.values.push_back((s->spin - *row.truth->spin).norm());
+          const auto e = for_error.find(id);
+          if (row.truth && row.truth->spin && e != for_error.end())
+            st.spin_error.values.push_back((e->second->spin - *row.truth->spin).norm());
         }
       }
     }

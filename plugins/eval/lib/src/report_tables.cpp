@@ -208,7 +208,7 @@ std::string format_markdown(const EvaluationResult& r, const ReportOptions& o) {
       for (const auto& [label, st] : by_label) any_error |= st.spin_error.n() > 0;
     if (any_error) {
       md << "\n## Spin error against the truth [rad/s]\n\nMedian (mean) of |w - w_true|, w_true the true spin just "
-            "before the bounce, the estimate taken as for the classification.\n\n| label |";
+            "before the bounce, the estimate taken at the evaluator's spin_error_at (default: as for the classification).\n\n| label |";
       for (const auto& src : r.spin_sources) md << " " << shown(o, src) << " |";
       md << "\n|---|";
       for (std::size_t i = 0; i < r.spin_sources.size(); ++i) md << "---|";

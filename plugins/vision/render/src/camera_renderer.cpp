@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <numbers>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -203,24 +204,51 @@ void CameraRenderer::dynamic_pass(const DynamicScene& dynamic, const cv::Rect& r
 
 namespace {
 
+// The ball's turning over one exposure for the logo: ball_from_table at kSubTimes instants spread
+// evenly over it (computed once per frame).
+struct LogoTurn {
+  static constexpr int kSubTimes = 8;
+  Eigen::Matrix3d ball_from_table[kSubTimes];
+  // Logo axis at mid-exposure (table frame) and the cosine of the largest angle from it at which
+  // a point may still be inked at some instant: the logo's radius, plus how far the ball turns and
+  // how far the seen point slides over its surface during the exposure.
+  Vector3d mid_axis;
+  double reach_cos = -1;
+  LogoTurn(const BallObject& ball, double t0, double exposure, const Vector3d& displacement) {
+    for (int k = 0; k < kSubTimes; ++k) {
+      const double t = t0 + exposure * (k + 0.5) / kSubTimes;
+      ball_from_table[k] = ball.orientation_at(t).conjugate().toRotationMatrix();
+    }
+    mid_axis = ball.orientation_at(t0 + exposure / 2) * Vector3d::UnitZ();
+    const double reach = ball.logo->angular_radius + ball.angular_velocity.norm() * exposure +
+                         displacement.norm() / ball.radius + 0.05;
+    reach_cos = reach < std::numbers::pi ? std::cos(reach) : -1.0;
+  }
+};
+
 // The ball's albedo seen along ray o + s d while it covers the ray over [lo, hi] of the exposure
-// (fractions): the mean over sub-times of ink or ball colour at the point the ray meets, in the
-// ball frame of that instant (the logo blurs with the ball's motion and its turning).
-Vector3f logo_albedo(const BallObject& ball, const Vector3d& o, const Vector3d& d, const Vector3d& p0,
-                     const Vector3d& wv, double t0, double exposure, double lo, double hi) {
-  constexpr int kSubTimes = 4;
+// (fractions): the mean over the sub-instants inside [lo, hi] (the nearest one if none) of ink or
+// ball colour at the point the ray meets, in the ball frame of that instant: the logo blurs with
+// the ball's motion and its turning.
+Vector3f logo_albedo(const BallObject& ball, const LogoTurn& turn, const Vector3d& o, const Vector3d& d,
+                     const Vector3d& p0, const Vector3d& wv, double lo, double hi, const Vector3d& mid_normal) {
+  if (mid_normal.dot(turn.mid_axis) < turn.reach_cos) return ball.albedo;  // far from the logo
+  constexpr int n = LogoTurn::kSubTimes;
+  int k0 = static_cast<int>(std::ceil(lo * n - 0.5)), k1 = static_cast<int>(std::floor(hi * n - 0.5));
+  k0 = std::clamp(k0, 0, n - 1);
+  k1 = std::clamp(k1, 0, n - 1);
+  if (k1 < k0) k0 = k1 = std::clamp(static_cast<int>((lo + hi) / 2 * n), 0, n - 1);
   const double r2 = ball.radius * ball.radius;
   int inked = 0, seen = 0;
-  for (int k = 0; k < kSubTimes; ++k) {
-    const double tau = lo + (hi - lo) * (k + 0.5) / kSubTimes;
+  for (int k = k0; k <= k1; ++k) {
+    const double tau = (k + 0.5) / n;
     const Vector3d qc = p0 + wv * tau - o;
     const double along = qc.dot(d);
     const double perp2 = qc.squaredNorm() - along * along;
     if (!(perp2 < r2)) continue;
-    const Vector3d n = (d * (along - std::sqrt(r2 - perp2)) - qc) / ball.radius;
-    const Eigen::Quaterniond q = ball.orientation_at(t0 + tau * exposure);
+    const Vector3d normal = (d * (along - std::sqrt(r2 - perp2)) - qc) / ball.radius;
     ++seen;
-    if (ball.logo->inked(q.conjugate() * n)) ++inked;
+    if (ball.logo->inked(turn.ball_from_table[k] * normal)) ++inked;
   }
   if (seen == 0) return ball.albedo;
   const float f = static_cast<float>(inked) / static_cast<float>(seen);
@@ -243,6 +271,8 @@ void CameraRenderer::ball_pass(const DynamicScene& dynamic, const BallObject& ba
   const Vector3d wv = ball.position_at(t0 + exposure) - p0;  // displacement over the exposure
   const double r = ball.radius, r2 = r * r;
   const Vector3d o = origin_.cast<double>();
+  std::optional<LogoTurn> turn;
+  if (ball.logo) turn.emplace(ball, t0, exposure, wv);
   double total_cov = 0, visible_cov = 0, bg_red_sum = 0, bright_cov = 0;
   for (int y = rect.y; y < rect.y + rect.height; ++y) {
     const bool row_in = y >= 0 && y < h;
@@ -311,7 +341,8 @@ void CameraRenderer::ball_pass(const DynamicScene& dynamic, const BallObject& ba
           if (moving_near && dynamic.occluded(origin_, df, 0.0f, tf)) continue;
           const Vector3d hp = o + s_hit * d;
           const Vector3f normal = ((hp - cm) / r).cast<float>();
-          const Vector3f albedo = ball.logo ? logo_albedo(ball, o, d, p0, wv, t0, exposure, lo, hi) : ball.albedo;
+          const Vector3f albedo =
+              turn ? logo_albedo(ball, *turn, o, d, p0, wv, lo, hi, (hp - cm) / r) : ball.albedo;
           const Vector3f col = lab_.shade(hp.cast<float>(), normal, albedo, false);
           pixel_cov += static_cast<float>(cov);
           pixel_col += static_cast<float>(cov) * col;

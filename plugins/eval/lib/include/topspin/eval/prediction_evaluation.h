@@ -47,6 +47,9 @@ struct EvaluationOptions {
   std::vector<Cutoff> cutoffs = {{"quarter", 2.055}, {"net", 1.37}};
   // "bounce" or the name of a cutoff: when the spin of a flight is taken. Default "bounce".
   std::string spin_at = "bounce";
+  // When a flight's spin is compared with the true spin: "bounce", a cutoff name, or empty (the
+  // same as spin_at). Default empty.
+  std::string spin_error_at;
   // Smallest spin confidence used for classification. Default 0.
   double min_spin_confidence = 0.0;
   void validate() const;  // throws std::invalid_argument
