@@ -3,6 +3,9 @@
 // carried through the bounce model; a pass above the camera's Nyquist limit adds nothing (its
 // reason counted); LogoSpin without observations publishes per logo observation; the three spin
 // sources switch by type alone.
+#include <fstream>
+#include <iterator>
+
 #include <Eigen/Geometry>
 
 #include "node_test_support.h"
@@ -155,6 +158,34 @@ TEST(SpinFusionNodes, APassOfAnEarlierFlightIsNotThisFlightsSpin) {
   ASSERT_EQ(spins.size(), obs.size());
   EXPECT_EQ(spins.back().second.flight, 2);
   EXPECT_FALSE(spins.back().second.valid) << spins.back().second.note;
+}
+
+}  // namespace
+}  // namespace topspin::est_test
+
+namespace topspin::est_test {
+namespace {
+
+// docs/spin.md lists every parameter of the two nodes that MagnusSpin does not have (MagnusSpin's
+// own are in docs/estimation.md).
+TEST(SpinFusionNodes, EveryOwnParameterIsDocumented) {
+  std::ifstream f(std::string(TOPSPIN_SOURCE_DIR) + "/docs/spin.md");
+  ASSERT_TRUE(f) << "docs/spin.md";
+  const std::string doc((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  const NodeFactory* magnus = registry().find("estimation/MagnusSpin");
+  ASSERT_NE(magnus, nullptr);
+  for (const char* type : {"estimation/LogoSpin", "estimation/FusedSpin"}) {
+    const NodeFactory* node = registry().find(type);
+    ASSERT_NE(node, nullptr) << type;
+    const auto start = doc.find(std::string("#### ") + type + " parameters");
+    ASSERT_NE(start, std::string::npos) << type;
+    const auto end = doc.find("#### ", start + 5);
+    const std::string section = doc.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    for (const ParamSpec& p : node->spec().params()) {
+      if (magnus->spec().find_param(p.name())) continue;
+      EXPECT_NE(section.find("| `" + p.name() + "` |"), std::string::npos) << type << " " << p.name();
+    }
+  }
 }
 
 }  // namespace
