@@ -3,7 +3,7 @@
 # balls each (default), seen by the observation model (2 mm, as graphs/estimators_ab.yaml) and by
 # the spin camera ("overhead": 1920x400 at 380 fps, 0.25 ms, straight down over the net), which
 # renders the ball's printed logo turned by the truth's orientation. ONE stream of crops feeds the
-# two logo methods (image processing without and with the segment fit, and the CNN), each followed
+# logo methods (image processing without and with the segment fit, and the CNN), each followed
 # by estimation/LogoSpin; estimation/MagnusSpin fits the trajectory; estimation/FusedSpin combines
 # the logo (image processing with the segment fit) with the Magnus fit. Each spin source feeds an
 # EKF + predictor; the evaluator prints per method: the logo per crop (Table 4.3 analogue), the
@@ -20,7 +20,8 @@
 # camera draws); the last world ends the run after its N-th ball. The model constants are the
 # ones calibrated to the world (graphs/estimation_calibrate_sim.yaml). Spin is classified from the
 # whole pre-bounce flight, as the dissertation's Table 4.4 (spin_at: bounce), and compared with the
-# true spin from the observations up to the net (spin_error_at: net).
+# true spin from the observations up to the net (spin_error_at: net). The CNN's model:
+# graphs/models/logo_cnn.pt (graphs/models/README.md says how it was trained).
 settings:
   clock: virtual
   seed: 7
@@ -72,6 +73,7 @@ nodes:
   crop: {type: vision/BallCropper, params: {camera: overhead, rig: vision_rig.yaml}}
   logo_bg: {type: vision/LogoDetector, params: {segment_fit: false}}
   logo_seg: {type: vision/LogoDetector, params: {segment_fit: true}}
+  logo_cnn: {type: vision/LogoCnn, params: {model: models/logo_cnn.pt}}
   filter: {type: estimation/OutlierFilter}
   # Spin sources (the model calibrated to the world, as graphs/estimators_ab.yaml).
   spin_magnus:
@@ -80,6 +82,7 @@ nodes:
              bounce_restitution: &bounce_restitution 0.933481, bounce_tangential: &bounce_tangential 0.775456, bounce_spin_to_v: &bounce_spin_to_v 0.00175142, bounce_vy_to_wx: &bounce_vy_to_wx -24.6603, bounce_vx_to_wy: &bounce_vx_to_wy 16.4681, bounce_spin_keep: &bounce_spin_keep [0.621978, 0.906435, 1], spin_prior_stddev: 30}
   spin_bg: {type: estimation/LogoSpin, params: *spin_params}
   spin_seg: {type: estimation/LogoSpin, params: *spin_params}
+  spin_cnn: {type: estimation/LogoSpin, params: *spin_params}
   spin_fused: {type: estimation/FusedSpin, params: *spin_params}
   # Each spin source with the EKF and the predictor (Table 4.6's effect), and the EKF without spin.
   est_magnus: {type: estimation/Ekf, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, process_noise: 0.2}}
@@ -88,6 +91,8 @@ nodes:
   pred_bg: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
   est_seg: {type: estimation/Ekf, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, process_noise: 0.2}}
   pred_seg: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  est_cnn: {type: estimation/Ekf, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, process_noise: 0.2}}
+  pred_cnn: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
   est_fused: {type: estimation/Ekf, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, process_noise: 0.2}}
   pred_fused: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
   est_nospin: {type: estimation/Ekf, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, process_noise: 0.2}}
@@ -98,13 +103,13 @@ nodes:
       title: "Spin methods on the simulated ball machine (nine settings, spin camera at 380 fps)"
       spin_at: bounce
       spin_error_at: net
-      source_order: [pred_magnus, pred_bg, pred_seg, pred_fused, pred_nospin, spin_magnus, spin_bg, spin_seg, spin_fused]
+      source_order: [pred_magnus, pred_bg, pred_seg, pred_cnn, pred_fused, pred_nospin, spin_magnus, spin_bg, spin_seg, spin_cnn, spin_fused]
       goal_sources: [pred_fused]
-      logo_sources: [spin_bg=logo_bg, spin_seg=logo_seg, spin_fused=logo_seg]
-      display_names: [pred_magnus=EKF + Magnus spin, pred_bg=EKF + logo (image processing), pred_seg=EKF + logo (segment fit),
+      logo_sources: [spin_bg=logo_bg, spin_seg=logo_seg, spin_cnn=logo_cnn, spin_fused=logo_seg]
+      display_names: [pred_magnus=EKF + Magnus spin, pred_bg=EKF + logo (image processing), pred_seg=EKF + logo (segment fit), pred_cnn=EKF + logo (CNN),
                       pred_fused=EKF + fused spin, pred_nospin=EKF without spin,
-                      spin_magnus=Magnus fit, spin_bg=image processing, spin_seg=image processing + segment fit,
-                      spin_fused=fused (segment fit + Magnus), logo_bg=image processing, logo_seg=image processing + segment fit]
+                      spin_magnus=Magnus fit, spin_bg=image processing, spin_seg=image processing + segment fit, spin_cnn=CNN,
+                      spin_fused=fused (segment fit + Magnus), logo_bg=image processing, logo_seg=image processing + segment fit, logo_cnn=CNN]
 edges:
   - {from: w_backspin_low.truth, to: o_backspin_low.truth}
   - {from: o_backspin_low.observations, to: merge.observations}
@@ -146,12 +151,15 @@ edges:
   - {from: spincam.frames, to: crop.frames}
   - {from: crop.crops, to: logo_bg.crops}
   - {from: crop.crops, to: logo_seg.crops}
+  - {from: crop.crops, to: logo_cnn.crops}
   - {from: merge.merged_observations, to: filter.observations}
   - {from: filter.filtered, to: spin_magnus.observations}
   - {from: filter.filtered, to: spin_bg.observations}
   - {from: logo_bg.logo, to: spin_bg.logo}
   - {from: filter.filtered, to: spin_seg.observations}
   - {from: logo_seg.logo, to: spin_seg.logo}
+  - {from: filter.filtered, to: spin_cnn.observations}
+  - {from: logo_cnn.logo, to: spin_cnn.logo}
   - {from: filter.filtered, to: spin_fused.observations}
   - {from: logo_seg.logo, to: spin_fused.logo}
   - {from: filter.filtered, to: est_magnus.observations}
@@ -172,6 +180,12 @@ edges:
   - {from: spin_seg.spin, to: evaluator.spin}
   - {from: est_seg.state, to: pred_seg.state}
   - {from: pred_seg.trajectory, to: evaluator.predictions}
+  - {from: filter.filtered, to: est_cnn.observations}
+  - {from: spin_cnn.spin, to: est_cnn.spin}
+  - {from: spin_cnn.spin, to: pred_cnn.spin}
+  - {from: spin_cnn.spin, to: evaluator.spin}
+  - {from: est_cnn.state, to: pred_cnn.state}
+  - {from: pred_cnn.trajectory, to: evaluator.predictions}
   - {from: filter.filtered, to: est_fused.observations}
   - {from: spin_fused.spin, to: est_fused.spin}
   - {from: spin_fused.spin, to: pred_fused.spin}
@@ -185,8 +199,10 @@ edges:
   - {from: merge.merged_truth, to: evaluator.truth}
   - {from: logo_bg.logo, to: evaluator.logo}
   - {from: logo_seg.logo, to: evaluator.logo}
+  - {from: logo_cnn.logo, to: evaluator.logo}
   - {from: logo_bg.timing, to: evaluator.timing}
   - {from: logo_seg.timing, to: evaluator.timing}
+  - {from: logo_cnn.timing, to: evaluator.timing}
   - {from: crop.timing, to: evaluator.timing}
   - {from: spin_magnus.timing, to: evaluator.timing}
   - {from: spin_fused.timing, to: evaluator.timing}

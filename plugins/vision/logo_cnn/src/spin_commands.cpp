@@ -1,0 +1,477 @@
+// `topspin spin-train` and `topspin spin-eval` (spin_commands.h): the logo CNN trained and
+// scored on rendered spin-camera crops. Plain C++ (libtorch stays behind logo_cnn.h).
+#include "topspin/logo_cnn/spin_commands.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "topspin/logo/rendered_logo_set.h"
+
+namespace topspin::logo_cnn {
+namespace {
+
+using nlohmann::json;
+
+const char* kTrainUsage =
+    "usage: topspin spin-train --out FILE.pt [--crops 10000] [--epochs 20] [--batch 32] [--lr 0.002]\n"
+    "         [--optimizer adam|sgd] [--seed 1] [--width 16] [--depth 1] [--stages 4] [--fc 128]\n"
+    "         [--stem-stride 2] [--no-coordinates] [--dropout 0] [--rotation quaternion|axis_angle] [--loss squared|absolute]\n"
+    "         [--validation 0.1] [--noise 0.05] [--no-turns] [--weight-decay 0] [--final-lr 0.02]\n"
+    "         [--unit-pose] [--test-crops 0] [--test-seed SEED+1000] [--threads 2] [--crop-cache FILE]\n"
+    "         [--quiet]\n"
+    "Renders --crops labelled crops of the spin camera (seed --seed), holds out --validation of\n"
+    "them, trains the logo CNN (ResNet of --stages stages of --depth basic blocks, widths --width *\n"
+    "2^stage, two FC layers of --fc) with the conditional loss, and writes FILE.pt and FILE.json\n"
+    "(configs, learning curve, metrics). --test-crops N scores the result on N crops of --test-seed.\n"
+    "--no-coordinates: no pixel-coordinate input channels (the plain ResNet input).\n"
+    "--unit-pose: the loss compares the pose output scaled to unit length (not the raw one, the paper's).\n"
+    "--crop-cache FILE keeps the rendered training crops in FILE for the next run of the same\n"
+    "--crops and --seed.\n";
+const char* kEvalUsage =
+    "usage: topspin spin-eval --model FILE.pt [--crops 1000] [--seed 1001] [--batch 64] [--threshold 0]\n"
+    "         [--threads 2]\n"
+    "Renders --crops labelled crops of the spin camera (seed --seed) and prints the model's\n"
+    "classification accuracy, mean/median vector angle and geodesic error (Table 4.3).\n";
+
+struct UsageError : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
+
+long long to_int(const std::string& flag, const std::string& v, long long lo, long long hi) {
+  std::size_t used = 0;
+  long long x = 0;
+  try {
+    x = std::stoll(v, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != v.size() || v.empty()) throw UsageError(flag + ": '" + v + "' is not an integer");
+  if (x < lo || x > hi) throw UsageError(flag + ": must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return x;
+}
+
+double to_real(const std::string& flag, const std::string& v, double lo, double hi) {
+  std::size_t used = 0;
+  double x = 0;
+  try {
+    x = std::stod(v, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != v.size() || v.empty() || !std::isfinite(x)) throw UsageError(flag + ": '" + v + "' is not a number");
+  if (x < lo || x > hi) throw UsageError(flag + ": must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return x;
+}
+
+std::string fixed(double v, int prec) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", prec, v);
+  return buf;
+}
+
+std::string duration_text(double s) {
+  if (!std::isfinite(s) || s < 0) return "--";
+  const long t = std::lround(s);
+  char buf[32];
+  if (t >= 3600) std::snprintf(buf, sizeof buf, "%ldh%02ldm", t / 3600, (t / 60) % 60);
+  else std::snprintf(buf, sizeof buf, "%ldm%02lds", t / 60, t % 60);
+  return buf;
+}
+
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+// A bar rewritten in place with '\r' on a terminal; elsewhere (a log file, a pipe) nothing, the
+// commands print whole lines instead.
+class Progress {
+ public:
+  Progress(std::ostream& out, bool enabled) : out_(out), enabled_(enabled) {}
+  bool enabled() const { return enabled_; }
+  void begin(std::string label) {
+    label_ = std::move(label);
+    start_ = now_s();
+    last_ = 0;
+  }
+  void update(int done, int total, const std::string& status = {}) {
+    if (!enabled_) return;
+    const double t = now_s();
+    if (done < total && t - last_ < 0.2) return;  // a terminal need not be redrawn per batch
+    last_ = t;
+    total = std::max(total, 1);
+    const int width = 30, filled = static_cast<int>(std::lround(static_cast<double>(width) * done / total));
+    const double elapsed = t - start_, eta = done > 0 ? elapsed * (total - done) / done : -1;
+    out_ << '\r' << label_ << " [" << std::string(static_cast<std::size_t>(filled), '#')
+         << std::string(static_cast<std::size_t>(width - filled), '.') << "] " << done << "/" << total << "  elapsed "
+         << duration_text(elapsed) << "  eta " << duration_text(eta);
+    if (!status.empty()) out_ << "  " << status;
+    out_ << "\x1b[K" << std::flush;
+  }
+  void end() {
+    if (enabled_) out_ << "\r\x1b[K" << std::flush;
+  }
+
+ private:
+  std::ostream& out_;
+  bool enabled_;
+  std::string label_;
+  double start_ = 0, last_ = 0;
+};
+
+bool is_terminal(const std::ostream& out) { return &out == &std::cout && ::isatty(STDOUT_FILENO); }
+
+std::string metrics_text(const Metrics& m) {
+  return "accuracy " + fixed(m.accuracy, 3) + "  vector angle " + fixed(m.mean_vector_angle_deg, 2) + " deg (median " +
+         fixed(m.median_vector_angle_deg, 2) + ")  geodesic " + fixed(m.mean_geodesic_deg, 2) + " deg (median " +
+         fixed(m.median_geodesic_deg, 2) + ")  loss " + fixed(m.loss, 4) + "  [" + std::to_string(m.crops) + " crops, " +
+         std::to_string(m.scored) + " scored]";
+}
+
+json metrics_json(const Metrics& m) { return json::parse(m.to_json()); }
+
+// Refuses a path whose folder does not exist (before minutes of training, not after).
+void check_writable_target(const std::string& path) {
+  const std::filesystem::path p(path);
+  const auto dir = p.parent_path().empty() ? std::filesystem::path(".") : p.parent_path();
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) throw UsageError("--out " + path + ": folder " + dir.string() + " does not exist");
+  if (std::filesystem::is_directory(p, ec)) throw UsageError("--out " + path + " is a folder; name the model file");
+}
+
+template <class F>
+int guarded(std::ostream& err, const char* usage, F&& body) {
+  try {
+    return body();
+  } catch (const UsageError& e) {
+    err << "error: " << e.what() << "\n" << usage;
+    return 2;
+  } catch (const std::exception& e) {
+    err << "error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace
+
+std::string record_path_for(const std::string& model_path) {
+  return std::filesystem::path(model_path).replace_extension(".json").string();
+}
+
+std::vector<LabelledCrop> render_labelled_crops(int n, std::uint64_t seed, const std::function<void(int, int)>& progress,
+                                                int threads) {
+  constexpr int kStreams = 2;
+  n = std::max(0, n);
+  std::vector<std::vector<LabelledCrop>> streams(kStreams);
+  std::atomic<int> done{0};
+  std::mutex progress_mutex;
+  std::vector<std::string> errors(kStreams);
+  auto render_stream = [&](int s) {
+    try {
+      const int want = n / kStreams + (s < n % kStreams ? 1 : 0);
+      logo::RenderedLogoSetOptions o;
+      o.seed = seed * kStreams + static_cast<std::uint64_t>(s);
+      logo::RenderedLogoSet set(o);
+      auto& out = streams[static_cast<std::size_t>(s)];
+      out.reserve(static_cast<std::size_t>(want));
+      // In chunks, for the progress display; a chunk that yields nothing means the set cannot
+      // make more (never with the default camera, but it must not loop forever).
+      while (static_cast<int>(out.size()) < want) {
+        const auto samples = set.random_samples(std::min(100, want - static_cast<int>(out.size())));
+        if (samples.empty()) throw std::runtime_error("the rendered logo set produced no crops (seed " + std::to_string(o.seed) + ")");
+        for (const auto& smp : samples) out.push_back(LabelledCrop{smp.crop.image, smp.truth.visible, smp.truth.view_from_ball});
+        const int d = done.fetch_add(static_cast<int>(samples.size())) + static_cast<int>(samples.size());
+        if (progress) {
+          std::lock_guard<std::mutex> lock(progress_mutex);
+          progress(d, n);
+        }
+      }
+    } catch (const std::exception& e) {
+      errors[static_cast<std::size_t>(s)] = e.what();
+    }
+  };
+  if (threads >= 2) {
+    std::vector<std::thread> pool;
+    for (int s = 0; s < kStreams; ++s) pool.emplace_back(render_stream, s);
+    for (auto& t : pool) t.join();
+  } else {
+    for (int s = 0; s < kStreams; ++s) render_stream(s);
+  }
+  for (const auto& e : errors)
+    if (!e.empty()) throw std::runtime_error(e);
+  std::vector<LabelledCrop> out;
+  out.reserve(static_cast<std::size_t>(n));
+  for (std::size_t i = 0; static_cast<int>(out.size()) < n; ++i)
+    for (auto& st : streams)
+      if (i < st.size()) out.push_back(std::move(st[i]));
+  return out;
+}
+
+void write_crop_cache(const std::string& path, const std::vector<LabelledCrop>& crops, std::uint64_t seed) {
+  const int size = crops.empty() ? 0 : crops.front().image.rows;
+  const std::string tmp = path + ".partial";
+  {
+    std::ofstream f(tmp, std::ios::binary);
+    if (!f) throw std::runtime_error("cannot write crop cache " + path);
+    f << "topspin-logo-crops 1 " << crops.size() << " " << seed << " " << size << "\n";
+    for (const auto& c : crops) {
+      if (c.image.type() != CV_8UC3 || c.image.rows != size || c.image.cols != size)
+        throw std::runtime_error("crop cache " + path + ": crops of different sizes");
+      const char v = c.visible ? 1 : 0;
+      f.write(&v, 1);
+      const double q[4] = {c.view_from_ball.w(), c.view_from_ball.x(), c.view_from_ball.y(), c.view_from_ball.z()};
+      f.write(reinterpret_cast<const char*>(q), sizeof q);
+      for (int y = 0; y < size; ++y) f.write(reinterpret_cast<const char*>(c.image.ptr(y)), size * 3);
+    }
+    if (!f) throw std::runtime_error("cannot write crop cache " + path);
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+bool read_crop_cache(const std::string& path, int n, std::uint64_t seed, int size, std::vector<LabelledCrop>& crops) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return false;
+  std::string header;
+  std::getline(f, header);
+  std::istringstream h(header);
+  std::string magic;
+  int version = 0, size_in = 0;
+  long long n_in = -1;
+  unsigned long long seed_in = 0;
+  h >> magic >> version >> n_in >> seed_in >> size_in;
+  if (!h || magic != "topspin-logo-crops" || version != 1)
+    throw std::runtime_error("crop cache " + path + ": not a crop cache file (header '" + header.substr(0, 60) + "')");
+  if (n_in != n || seed_in != seed || size_in != size)
+    throw std::runtime_error("crop cache " + path + " holds " + std::to_string(n_in) + " crops of seed " +
+                             std::to_string(seed_in) + " (" + std::to_string(size_in) + " px), not " + std::to_string(n) +
+                             " of seed " + std::to_string(seed) + " (" + std::to_string(size) +
+                             " px); name another cache file or delete it");
+  crops.assign(static_cast<std::size_t>(n), LabelledCrop{});
+  for (auto& c : crops) {
+    char v = 0;
+    double q[4];
+    f.read(&v, 1);
+    f.read(reinterpret_cast<char*>(q), sizeof q);
+    c.visible = v != 0;
+    c.view_from_ball = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+    c.image.create(size, size, CV_8UC3);
+    for (int y = 0; y < size; ++y) f.read(reinterpret_cast<char*>(c.image.ptr(y)), size * 3);
+    if (!f) throw std::runtime_error("crop cache " + path + " is truncated");
+  }
+  return true;
+}
+
+int spin_train_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  return guarded(err, kTrainUsage, [&] {
+    NetworkConfig net;
+    TrainingConfig tr;
+    int crops = 10000, test_crops = 0, threads = 2;
+    std::int64_t test_seed = -1;
+    std::string out_path, cache_path;
+    bool quiet = false;
+    for (std::size_t i = 0; i < args.size(); ++i) {
+      const std::string& a = args[i];
+      auto value = [&]() -> const std::string& {
+        if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
+        return args[++i];
+      };
+      if (a == "--help" || a == "-h") {
+        out << kTrainUsage;
+        return 0;
+      }
+      if (a == "--out") out_path = value();
+      else if (a == "--crops") crops = static_cast<int>(to_int(a, value(), 10, 10000000));
+      else if (a == "--epochs") tr.epochs = static_cast<int>(to_int(a, value(), 1, 100000));
+      else if (a == "--batch") tr.batch = static_cast<int>(to_int(a, value(), 2, 65536));
+      else if (a == "--lr") tr.learning_rate = to_real(a, value(), 1e-8, 10);
+      else if (a == "--final-lr") tr.final_lr_fraction = to_real(a, value(), 1e-6, 1);
+      else if (a == "--weight-decay") tr.weight_decay = to_real(a, value(), 0, 0.999);
+      else if (a == "--optimizer") {
+        tr.optimizer = value();
+        if (tr.optimizer != "adam" && tr.optimizer != "sgd") throw UsageError("--optimizer: adam or sgd");
+      } else if (a == "--seed") tr.seed = static_cast<std::uint64_t>(to_int(a, value(), 0, 1LL << 62));
+      else if (a == "--width") net.base_width = static_cast<int>(to_int(a, value(), 1, 256));
+      else if (a == "--depth") net.blocks_per_stage = static_cast<int>(to_int(a, value(), 1, 8));
+      else if (a == "--stages") net.stages = static_cast<int>(to_int(a, value(), 1, 6));
+      else if (a == "--fc") net.fc_width = static_cast<int>(to_int(a, value(), 1, 4096));
+      else if (a == "--stem-stride") net.stem_stride = static_cast<int>(to_int(a, value(), 1, 2));
+      else if (a == "--no-coordinates") net.coordinate_channels = false;
+      else if (a == "--dropout") net.dropout = to_real(a, value(), 0, 0.95);
+      else if (a == "--rotation") {
+        try {
+          net.rotation = rotation_output_from_string(value());
+        } catch (const std::invalid_argument& e) {
+          throw UsageError(std::string("--rotation: ") + e.what());
+        }
+      } else if (a == "--loss") {
+        try {
+          tr.loss = loss_norm_from_string(value());
+        } catch (const std::invalid_argument& e) {
+          throw UsageError(std::string("--loss: ") + e.what());
+        }
+      } else if (a == "--validation") tr.validation_fraction = to_real(a, value(), 0, 0.9);
+      else if (a == "--noise") tr.noise_fraction = to_real(a, value(), 0, 1);
+      else if (a == "--no-turns") tr.quarter_turns = false;
+      else if (a == "--unit-pose") tr.normalize_pose = true;
+      else if (a == "--crop-cache") cache_path = value();
+      else if (a == "--test-crops") test_crops = static_cast<int>(to_int(a, value(), 0, 10000000));
+      else if (a == "--test-seed") test_seed = to_int(a, value(), 0, 1LL << 62);
+      else if (a == "--threads") threads = static_cast<int>(to_int(a, value(), 1, 256));
+      else if (a == "--quiet") quiet = true;
+      else throw UsageError("unknown argument '" + a + "'");
+    }
+    if (out_path.empty()) throw UsageError("--out FILE.pt is required (the command writes nothing else)");
+    if (const std::string bad = net.validate(); !bad.empty()) throw UsageError(bad);
+    if (const std::string bad = tr.validate(); !bad.empty()) throw UsageError(bad);
+    check_writable_target(out_path);
+    if (test_seed < 0) test_seed = static_cast<std::int64_t>(tr.seed) + 1000;
+    set_torch_threads(threads);
+
+    Progress bar(out, !quiet && is_terminal(out));
+    const double t_start = now_s();
+    if (!quiet)
+      out << "network: " << net.to_json() << "  (" << fixed(net.multiply_adds() / 1e6, 1) << " M multiply-adds per crop)\n"
+          << "training: " << tr.to_json() << "\nrendering " << crops << " crops (seed " << tr.seed << ") ...\n"
+          << std::flush;
+    std::vector<LabelledCrop> data;
+    if (cache_path.empty() || !read_crop_cache(cache_path, crops, tr.seed, net.input_size, data)) {
+      bar.begin("render");
+      data = render_labelled_crops(crops, tr.seed, [&](int d, int n) { bar.update(d, n); }, threads);
+      bar.end();
+      if (!cache_path.empty()) write_crop_cache(cache_path, data, tr.seed);
+    } else if (!quiet) {
+      out << "crops read from " << cache_path << "\n";
+    }
+    const double render_s = now_s() - t_start;
+    int visible = 0;
+    for (const auto& c : data) visible += c.visible;
+    if (!quiet)
+      out << "rendered " << data.size() << " crops in " << duration_text(render_s) << " (" << visible
+          << " with the logo facing the camera)\n"
+          << std::flush;
+
+    json curve = json::array();
+    bar.begin("train");
+    double last_loss = 0;
+    int current_epoch = 1;
+    const TrainingResult r = train(
+        data, net, tr,
+        [&](const EpochReport& e) {
+          json row = {{"epoch", e.epoch}, {"learning_rate", e.learning_rate}, {"train_loss", e.train_loss},
+                      {"seconds", e.seconds}};
+          if (e.validated) row["validation"] = metrics_json(e.validation);
+          curve.push_back(row);
+          last_loss = e.train_loss;
+          current_epoch = e.epoch + 1;
+          if (quiet) return;
+          bar.end();
+          out << "epoch " << e.epoch << "/" << e.epochs << "  lr " << fixed(e.learning_rate * 1e3, 3) << "e-3  train loss "
+              << fixed(e.train_loss, 4);
+          if (e.validated) out << "  | validation " << metrics_text(e.validation);
+          out << "  " << duration_text(e.seconds) << "\n" << std::flush;
+        },
+        [&](int done, int total) {
+          bar.update(done, total, "epoch " + std::to_string(std::min(current_epoch, tr.epochs)) + "/" +
+                                      std::to_string(tr.epochs) + "  last loss " + fixed(last_loss, 4));
+        });
+    bar.end();
+    const double train_s = r.history.empty() ? 0 : r.history.back().seconds;
+
+    json record = {{"command", "topspin spin-train"},
+                   {"network", json::parse(net.to_json())},
+                   {"training", json::parse(tr.to_json())},
+                   {"crops", data.size()},
+                   {"crops_visible", visible},
+                   {"render_seed", tr.seed},
+                   {"train_crops", r.train_crops},
+                   {"validation_crops", r.validation_crops},
+                   {"torch_threads", threads},
+                   {"render_seconds", render_s},
+                   {"train_seconds", train_s},
+                   {"parameters", r.model.parameter_count()},
+                   {"multiply_adds", net.multiply_adds()},
+                   {"learning_curve", curve}};
+    std::string args_text;
+    for (const auto& a : args) args_text += (args_text.empty() ? "" : " ") + a;
+    record["arguments"] = args_text;
+    if (!r.history.empty() && r.history.back().validated) record["validation"] = metrics_json(r.history.back().validation);
+    if (test_crops > 0) {
+      if (!quiet) out << "rendering " << test_crops << " test crops (seed " << test_seed << ") ...\n" << std::flush;
+      bar.begin("render test");
+      const auto test = render_labelled_crops(test_crops, static_cast<std::uint64_t>(test_seed),
+                                              [&](int d, int n) { bar.update(d, n); }, threads);
+      bar.end();
+      const Metrics tm = evaluate(r.model, test, 64, 0.0, tr.loss, tr.normalize_pose);
+      record["test"] = metrics_json(tm);
+      record["test_seed"] = test_seed;
+      out << "test (" << test_crops << " crops, seed " << test_seed << "): " << metrics_text(tm) << "\n";
+    }
+    r.model.save(out_path, record.dump());
+    const std::string record_path = record_path_for(out_path);
+    {
+      std::ofstream f(record_path);
+      f << record.dump(2) << "\n";
+      if (!f) throw std::runtime_error("cannot write " + record_path);
+    }
+    if (!r.history.empty() && r.history.back().validated)
+      out << "final validation (" << r.validation_crops << " crops): " << metrics_text(r.history.back().validation) << "\n";
+    out << "wrote " << out_path << " (" << r.model.parameter_count() << " parameters) and " << record_path << "; "
+        << duration_text(now_s() - t_start) << " in all\n";
+    return 0;
+  });
+}
+
+int spin_eval_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  return guarded(err, kEvalUsage, [&] {
+    std::string model_path;
+    int crops = 1000, batch = 64, threads = 2;
+    std::uint64_t seed = 1001;
+    double threshold = 0;
+    for (std::size_t i = 0; i < args.size(); ++i) {
+      const std::string& a = args[i];
+      auto value = [&]() -> const std::string& {
+        if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
+        return args[++i];
+      };
+      if (a == "--help" || a == "-h") {
+        out << kEvalUsage;
+        return 0;
+      }
+      if (a == "--model") model_path = value();
+      else if (a == "--crops") crops = static_cast<int>(to_int(a, value(), 1, 10000000));
+      else if (a == "--seed") seed = static_cast<std::uint64_t>(to_int(a, value(), 0, 1LL << 62));
+      else if (a == "--batch") batch = static_cast<int>(to_int(a, value(), 1, 65536));
+      else if (a == "--threshold") threshold = to_real(a, value(), -1, 1);
+      else if (a == "--threads") threads = static_cast<int>(to_int(a, value(), 1, 256));
+      else throw UsageError("unknown argument '" + a + "'");
+    }
+    if (model_path.empty()) throw UsageError("--model FILE.pt is required");
+    set_torch_threads(threads);
+    const LogoCnn model = LogoCnn::load(model_path);
+    Progress bar(out, is_terminal(out));
+    bar.begin("render");
+    const auto data = render_labelled_crops(crops, seed, [&](int d, int n) { bar.update(d, n); }, threads);
+    bar.end();
+    const double t0 = now_s();
+    const Metrics m = evaluate(model, data, batch, threshold, LossNorm::kSquared, false);
+    const double dt = now_s() - t0;
+    out << model_path << " on " << crops << " rendered crops (seed " << seed << "): " << metrics_text(m) << "\n"
+        << "inference " << fixed(1e3 * dt / std::max(1, m.crops), 3) << " ms per crop in batches of " << batch << " on "
+        << threads << " thread(s)\n";
+    return 0;
+  });
+}
+
+}  // namespace topspin::logo_cnn
