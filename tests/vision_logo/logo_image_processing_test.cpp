@@ -177,7 +177,7 @@ TEST(LogoImageProcessing, VectorAngleErrorOfBothVariants) {
     cv::imwrite(std::string(dir) + "/logo_ip.png", sheet);
   }
   ASSERT_GT(a.truth_visible, static_cast<int>(samples().size()) / 3);
-  // Table 4.3: image processing with segment fit 5.06 deg. Measured here about 1.1 to 1.3 deg.
+  // Table 4.3: image processing with segment fit 5.06 deg (the measured figures: docs/spin.md).
   EXPECT_LT(a.mean(), 2.0);
   EXPECT_GT(a.found_of_visible, a.truth_visible * 9 / 10);
   EXPECT_GT(a.accuracy(), 0.95);

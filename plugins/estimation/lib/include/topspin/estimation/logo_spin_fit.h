@@ -54,7 +54,7 @@ struct LogoSpinFitOptions {
   // Fewest visible positions for an estimate. Default 6.
   int min_visible = 6;
   // Standard deviation of one logo position [rad]: the floor of the axis uncertainty. Default
-  // 0.06 (about 3.4 deg, the logo methods' error).
+  // 0.06 (3.4 deg; a loose bound on the logo methods' error, docs/spin.md).
   double position_noise = 0.06;
   // Scale of the confidence [rad/s]. Default 30 (the Magnus fit's).
   double confidence_scale = 30.0;
