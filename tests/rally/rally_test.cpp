@@ -284,3 +284,35 @@ TEST(SimRally, BallMachineDrillsStartEachBallWithTheRecentBallsSpin) {
 }
 
 }  // namespace
+
+namespace {
+
+// The main job with the spin camera (graphs/sim_rally_spin_camera.yaml): the overhead camera
+// renders the logo, the cropper and the logo method run on its frames, and estimation/FusedSpin
+// publishes the logo's spin for the flights that passed the camera; the loop stays safe. The
+// same chain lays over a drill with one --set.
+TEST(SimRally, TheSpinCameraGraphFusesTheLogoSpinInTheClosedLoop) {
+  const RallyRun r = run_rally(10.0, {"nodes.robot.params.listen_port=0"}, "spin_camera",
+                               std::string(TOPSPIN_SOURCE_DIR) + "/graphs/sim_rally_spin_camera.yaml");
+  ASSERT_EQ(r.status, 0) << r.err;
+  ASSERT_TRUE(r.summary.is_object()) << r.err;
+  const Json& spin = r.summary.at("spin");
+  EXPECT_GE(spin.at("logo_passes").get<int>(), 5);
+  EXPECT_GT(spin.at("logo_estimates").get<int>(), 50);
+  EXPECT_GT(spin.at("published_valid").get<int>(), spin.at("published").get<int>() / 2);
+  EXPECT_GT(r.summary.at("spincrop").at("crops").get<int>(), 100);
+  EXPECT_EQ(r.summary.at("spincam").at("late_frames").get<int>(), 0);
+  EXPECT_GE(r.summary.at("world").at("strokes").get<int>(), 4);
+  EXPECT_EQ(r.summary.at("controller").at("violations").get<int>(), 0);
+
+  const std::string err = (private_dir() / "validate_overlay.txt").string();
+  const int rc = std::system((std::string(TOPSPIN_BINARY_DIR) + "/bin/topspin validate '" + TOPSPIN_SOURCE_DIR +
+                              "/graphs/drill_v_play.yaml' --set '@" + TOPSPIN_SOURCE_DIR +
+                              "/graphs/spin_camera.yaml' > /dev/null 2> '" + err + "'")
+                                 .c_str());
+  std::stringstream se;
+  se << std::ifstream(err).rdbuf();
+  EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 0) << se.str();
+}
+
+}  // namespace
