@@ -19,3 +19,8 @@ topspin_add_test(eval_ab_test
   LABELS eval sim)
 target_include_directories(eval_ab_test PRIVATE ${PROJECT_SOURCE_DIR}/plugins/eval/nodes ${PROJECT_SOURCE_DIR}/plugins/sim/nodes)
 add_dependencies(eval_ab_test topspin_plugin_core topspin_plugin_estimation topspin_plugin_eval topspin_plugin_sim)
+# The ball model fit to observed flights (Ceres) and the calibrate-ball-model command.
+topspin_add_test(eval_ball_model_test
+  SOURCES ball_model_fit_test.cpp
+  LIBRARIES topspin_eval_lib
+  LABELS eval)
