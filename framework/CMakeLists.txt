@@ -20,6 +20,12 @@ target_include_directories(topspin_core PUBLIC
 target_link_libraries(topspin_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt Threads::Threads
   PRIVATE yaml-cpp ${CMAKE_DL_LIBS})
+# glog (Ceres logs through it) is routed into the project's log (src/library_logging.cpp).
+find_package(glog CONFIG QUIET)
+if(TARGET glog::glog)
+  target_link_libraries(topspin_core PRIVATE glog::glog)
+  target_compile_definitions(topspin_core PRIVATE TOPSPIN_HAVE_GLOG)
+endif()
 target_compile_definitions(topspin_core PRIVATE
   TOPSPIN_BUILD_PLUGIN_DIR="${TOPSPIN_PLUGIN_OUTPUT_DIR}"
   TOPSPIN_INSTALL_PLUGIN_SUBDIR="${TOPSPIN_INSTALL_PLUGIN_DIR}"

@@ -190,10 +190,6 @@ std::uint64_t splitmix64(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
-std::shared_ptr<spdlog::sinks::sink> log_sink() {
-  static auto sink = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
-  return sink;
-}
 
 std::uint64_t expected_type_id(const std::string& type) {
   if (type.empty() || type == "*" || type.find('$') != std::string::npos) return 0;
@@ -255,6 +251,7 @@ RunResult run_graph(const ResolvedGraph& graph, const RunOptions& options) {
       clock == ClockMode::kVirtual ? make_virtual_executor(shared) : make_realtime_executor(shared, options.workers);
 
   const auto level = spdlog::level::from_str(graph.settings.log_level);
+  route_library_logging(graph.settings.log_level);
   std::vector<std::unique_ptr<NodeRuntime>> nodes;
   std::map<std::string, NodeRuntime*, std::less<>> by_name;
   RunResult result;

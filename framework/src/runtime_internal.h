@@ -10,11 +10,16 @@
 #include <string>
 #include <vector>
 
+#include <spdlog/sinks/sink.h>
+
 #include "topspin/histogram.h"
 #include "topspin/node.h"
 #include "topspin/runtime.h"
 
 namespace topspin::detail {
+
+// The project's log sink (stderr, colour): node loggers and the libraries' logger write to it.
+std::shared_ptr<spdlog::sinks::sink> log_sink();
 
 struct NodeRuntime;
 class Executor;

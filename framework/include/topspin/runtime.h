@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include <spdlog/logger.h>
+
 #include "topspin/graph.h"
 #include "topspin/message.h"
 
@@ -68,6 +70,13 @@ struct RunResult {
 };
 
 RunResult run_graph(const ResolvedGraph& graph, const RunOptions& options = {});
+
+// The libraries' own logging (glog, through which Ceres logs) goes into the project's log: the
+// spdlog logger "glog" (library_log()) on the run's sink, at `level` (trace .. off); nothing is
+// printed by glog itself, no glog file is written. run_graph calls it with the graph's
+// settings.log_level; a command that solves without a graph calls it once itself.
+void route_library_logging(const std::string& level);
+std::shared_ptr<spdlog::logger> library_log();
 
 // The manifest written into recordings: resolved graph, parameters, plugins, seed, git commit.
 Json make_run_manifest(const ResolvedGraph& graph, const RunOptions& options);
