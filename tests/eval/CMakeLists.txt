@@ -24,3 +24,9 @@ topspin_add_test(eval_ball_model_test
   SOURCES ball_model_fit_test.cpp
   LIBRARIES topspin_eval_lib
   LABELS eval)
+find_package(Ceres 2.1 REQUIRED)
+topspin_add_test(eval_calibrate_ball_model_test
+  SOURCES calibrate_ball_model_test.cpp
+  LIBRARIES topspin_eval_lib topspin_core Ceres::ceres
+  LABELS eval)
+add_dependencies(eval_calibrate_ball_model_test topspin_plugin_core topspin_plugin_estimation topspin_plugin_eval)

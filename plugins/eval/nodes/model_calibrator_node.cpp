@@ -9,13 +9,27 @@
 //                             starts the next (sim_messages.h); a gap > max_gap too
 //             flight_labels : sim.FlightLabel    first table contact of each flight (velocity and
 //                             spin in and out), optional
+//             observations  : topspin.BallObservation  observed positions (table frame) of
+//                             recorded flights, e.g. eval/CsvFlightSource.observations: the ball
+//                             model is then fitted to the positions alone (ball_model_fit.h,
+//                             Ceres): k_D, k_M, the table height, the linear bounce rows e,
+//                             alpha, beta or the friction model (bounce_model), starting from the
+//                             dissertation's defaults; `topspin calibrate-ball-model` runs this
+//             source_labels : eval.FlightLabel   the file of each observed flight (diagnostics)
 //   params    min_speed, region_min / region_max (the box of fitted samples: above the table),
-//             max_gap, result_file, print
+//             max_gap, result_file, print; for observations: bounce_model, fit_drag,
+//             fit_magnus, fit_bounce, fit_table, position_sigma, spin_prior, cutoff_x, plane_x
 //   summary   k_d, k_m, gravity, flight_rms_m_s2, flight_samples, bounce_restitution,
 //             bounce_tangential, bounce_spin_to_v, bounce_vy_to_wx, bounce_vx_to_wy,
 //             bounce_spin_keep, bounce_rms_velocity_m_s, bounce_rms_spin_rad_s, contacts;
 //             bounce_friction, bounce_friction_restitution, bounce_restitution_slope,
-//             friction_rms_velocity_m_s, friction_rms_spin_rad_s, friction_sliding_contacts
+//             friction_rms_velocity_m_s, friction_rms_spin_rad_s, friction_sliding_contacts;
+//             with observations: observed_flights, observed_flights_used, observed_fit_ok,
+//             observed_fit_message, observed_model {k_d, k_m, table_z, bounce_model, ...},
+//             observed_before / observed_after {scored, bounce_error_{mean,median}_m,
+//             plane_time_error_{mean,median}_s, plane_position_error_{mean,median}_m},
+//             observed_rms_before_m, observed_rms_after_m, non_finite_residuals,
+//             skipped_flights [{flight, reason}] (each also logged as a warning)
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -24,21 +38,49 @@
 #include <topspin/messages.h>
 #include <topspin/plugin.h>
 
+#include "eval_messages.h"
 #include "sim_messages.h"
+#include "topspin/eval/ball_model_fit.h"
 #include "topspin/eval/model_calibration.h"
 
 namespace topspin::eval::nodes {
 namespace {
 
-constexpr Input<msg::BallState> kTruth{"truth", "Truth ball states with spin."};
+constexpr Input<msg::BallState> kTruth{"truth", "Truth ball states with spin.", true};
 constexpr Input<sim::FlightLabel> kLabels{"flight_labels", "Flight labels with the first table contact.", true};
+constexpr Input<msg::BallObservation> kObservations{"observations", "Observed positions of recorded flights.", true};
+constexpr Input<FlightLabel> kSourceLabels{"source_labels", "File of each observed flight.", true};
+
+Json stats_json(const BallModelScore& s) {
+  return Json{{"scored", s.scored},
+              {"bounce_error_mean_m", s.bounce_error_m.mean},
+              {"bounce_error_median_m", s.bounce_error_m.median},
+              {"plane_time_error_mean_s", s.plane_time_error_s.mean},
+              {"plane_time_error_median_s", s.plane_time_error_s.median},
+              {"plane_position_error_mean_m", s.plane_position_error_m.mean},
+              {"plane_position_error_median_m", s.plane_position_error_m.median},
+              {"plane_scored", s.plane_time_error_s.n}};
+}
+
+Json model_json(const BallModel& m) {
+  return Json{{"k_d", m.k_d},
+              {"k_m", m.k_m},
+              {"table_z", m.table_z},
+              {"bounce_model", m.friction ? "friction" : "linear"},
+              {"restitution", m.restitution},
+              {"tangential", m.tangential},
+              {"spin_to_v", m.spin_to_v},
+              {"friction", m.friction_mu},
+              {"friction_restitution", m.friction_restitution},
+              {"restitution_slope", m.restitution_slope}};
+}
 
 class ModelCalibratorNode final : public Node {
  public:
   static NodeSpec spec() {
     NodeSpec s("eval/ModelCalibrator",
                "Fits k_D, k_M, g (eq. 3.1) to truth states and the linear bounce model (eq. 3.8) to table contacts.");
-    s.input(kTruth).input(kLabels);
+    s.input(kTruth).input(kLabels).input(kObservations).input(kSourceLabels);
     s.param(ParamSpec::real("min_speed", 0.5).unit("m/s").range(0, 100).doc("Slower samples are not fitted."))
         .param(ParamSpec::reals("region_min", {-0.1, -1.0, 0.0}).size(3).unit("m").range(-10, 10)
                    .doc("Only samples inside the box region_min..region_max are fitted (default: above the table, "
@@ -48,7 +90,20 @@ class ModelCalibratorNode final : public Node {
         .param(ParamSpec::real("radius", 0.02).unit("m").range(0.005, 0.05).doc("Ball radius of the friction bounce fit."))
         .param(ParamSpec::real("inertia_factor", 2.0 / 3.0).range(0.01, 1).doc("I / (m r^2) of the friction bounce fit."))
         .param(ParamSpec::path("result_file", "").doc("Write the fitted parameter lines here; empty: none."))
-        .param(ParamSpec::boolean("print", true).doc("Print the fitted parameter lines at the end."));
+        .param(ParamSpec::boolean("print", true).doc("Print the fitted parameter lines at the end."))
+        .param(ParamSpec::choice("bounce_model", "linear", {"linear", "friction"})
+                   .doc("Observations: fit the linear bounce rows (e, alpha, beta) or the friction model (e0, mu)."))
+        .param(ParamSpec::boolean("fit_drag", true).doc("Observations: fit k_D."))
+        .param(ParamSpec::boolean("fit_magnus", true).doc("Observations: fit k_M."))
+        .param(ParamSpec::boolean("fit_bounce", true).doc("Observations: fit the bounce model."))
+        .param(ParamSpec::boolean("fit_table", true).doc("Observations: fit the table height offset."))
+        .param(ParamSpec::real("position_sigma", 0.002).unit("m").range(1e-5, 1)
+                   .doc("Observations: position noise (weight of the position residuals)."))
+        .param(ParamSpec::real("spin_prior", 30).unit("rad/s").range(0, 1e4)
+                   .doc("Observations: stddev of the zero-mean spin prior of each flight; 0 = none."))
+        .param(ParamSpec::real("cutoff_x", 1.37).unit("m").range(-10, 10)
+                   .doc("Observations, before/after table: predict from the observations with x >= cutoff_x."))
+        .param(ParamSpec::real("plane_x", 0.1).unit("m").range(-10, 10).doc("Observations: the hitting plane x."));
     return s;
   }
 
@@ -77,6 +132,19 @@ class ModelCalibratorNode final : public Node {
       if (!pieces.back().empty() && !(t > pieces.back().back().t)) return;
       pieces.back().push_back(FlightSample3{t, s.velocity, s.spin});
     });
+    fit_options_.fit_drag = ctx.params().boolean("fit_drag");
+    fit_options_.fit_magnus = ctx.params().boolean("fit_magnus");
+    fit_options_.fit_bounce = ctx.params().boolean("fit_bounce");
+    fit_options_.fit_table = ctx.params().boolean("fit_table");
+    fit_options_.position_sigma = ctx.params().real("position_sigma");
+    fit_options_.spin_prior = ctx.params().real("spin_prior");
+    fit_options_.cutoff_x = ctx.params().real("cutoff_x");
+    fit_options_.plane_x = ctx.params().real("plane_x");
+    friction_ = ctx.params().text("bounce_model") == "friction";
+    ctx.on(kObservations, [this](const msg::BallObservation& o, Time stamp) {
+      observed_[o.flight].push_back(TrackSample{stamp.to_seconds(), o.position});
+    });
+    ctx.on(kSourceLabels, [this](const FlightLabel& l, Time) { files_[l.flight] = l.file; });
     ctx.on(kLabels, [this](const sim::FlightLabel& l, Time) {
       if (!l.bounced) return;
       contacts_.push_back(Contact{l.bounce_velocity_in, l.bounce_velocity_out, l.bounce_spin_in, l.bounce_spin_out});
@@ -84,6 +152,8 @@ class ModelCalibratorNode final : public Node {
   }
 
   void stop(NodeContext& ctx) override {
+    if (!observed_.empty()) fit_observed(ctx);
+    if (tracks_.empty() && contacts_.empty()) return;
     std::vector<std::vector<FlightSample3>> all;
     for (auto& [id, pieces] : tracks_)
       for (auto& p : pieces)
@@ -151,6 +221,42 @@ class ModelCalibratorNode final : public Node {
   }
 
  private:
+  void fit_observed(NodeContext& ctx) {
+    std::vector<ObservedFlight> flights;
+    for (auto& [id, samples] : observed_) {
+      auto f = files_.find(id);
+      flights.push_back({f != files_.end() ? f->second : "flight " + std::to_string(id), std::move(samples)});
+    }
+    BallModel start;
+    start.friction = friction_;
+    start.radius = radius_;
+    start.inertia_factor = inertia_;
+    const BallModelFitResult r = fit_ball_model(flights, start, fit_options_);
+    Json skipped = Json::array();
+    for (const auto& d : r.flights)
+      if (!d.used) {
+        ctx.log().warn("{}: skipped: {}", d.flight, d.reason);
+        skipped.push_back(Json{{"flight", d.flight}, {"reason", d.reason}});
+      }
+    ctx.report("observed_flights", static_cast<std::int64_t>(flights.size()));
+    ctx.report("observed_flights_used", r.flights_used);
+    ctx.report("observed_fit_ok", r.ok);
+    ctx.report("observed_fit_message", r.message);
+    ctx.report("observed_model_start", model_json(start));
+    ctx.report("observed_model", model_json(r.model));
+    ctx.report("observed_rms_before_m", r.rms_before);
+    ctx.report("observed_rms_after_m", r.rms_after);
+    ctx.report("non_finite_residuals", r.non_finite_residuals);
+    ctx.report("skipped_flights", skipped);
+    ctx.report("observed_before", stats_json(score_ball_model(flights, start, fit_options_)));
+    if (r.ok) ctx.report("observed_after", stats_json(score_ball_model(flights, r.model, fit_options_)));
+    if (!r.ok) ctx.log().error("ball model fit to the observed flights failed: {}", r.message);
+  }
+
+  BallModelFitOptions fit_options_;
+  bool friction_ = false;
+  std::map<std::int64_t, std::vector<TrackSample>> observed_;
+  std::map<std::int64_t, std::string> files_;
   double min_speed_ = 0.5, max_gap_ = 0.005, radius_ = 0.02, inertia_ = 2.0 / 3.0;
   Eigen::Vector3d region_min_, region_max_;
   std::string file_;
