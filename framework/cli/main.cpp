@@ -303,6 +303,9 @@ int cmd_plugin_command(const std::string& name, Args& args) {
 
 int main(int argc, char** argv) {
   spdlog::set_pattern("[%H:%M:%S.%e] [%l] %v");
+  // Before any plugin command solves with Ceres: its glog lines go into the project's log too
+  // (a graph run then sets the graph's level).
+  topspin::route_library_logging("warn");
   Args args;
   for (int i = 1; i < argc; ++i) args.items.emplace_back(argv[i]);
   if (args.done()) {

@@ -153,7 +153,7 @@ class ModelCalibratorNode final : public Node {
 
   void stop(NodeContext& ctx) override {
     if (!observed_.empty()) fit_observed(ctx);
-    if (tracks_.empty() && contacts_.empty()) return;
+    if (tracks_.empty() && contacts_.empty() && !observed_.empty()) return;  // observations only
     std::vector<std::vector<FlightSample3>> all;
     for (auto& [id, pieces] : tracks_)
       for (auto& p : pieces)
