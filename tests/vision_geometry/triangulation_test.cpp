@@ -1,5 +1,7 @@
 // Tests of N-view triangulation (topspin/vision/triangulation.h): exactness without noise,
-// undistortion, reweighting, gating, bad input, and the CSV detection reader and grouping.
+// undistortion, reweighting, gating (fixed pixels and chi-square), the maximum-likelihood
+// refinement and its guard, the online pixel-noise estimate, the residual histogram, bad input,
+// and the CSV detection reader and grouping.
 #include "topspin/vision/triangulation.h"
 
 #include <gmock/gmock.h>
@@ -299,6 +301,185 @@ TEST(DetectionsCsv, EndToEndFromCsvToPoints) {
   } catch (const std::runtime_error& e) {
     EXPECT_STREQ(e.what(), "b.csv:1: unknown camera 'camX' (not in the calibration)");
   }
+}
+
+TEST(ChiSquare, QuantilesMatchTheTables) {
+  EXPECT_NEAR(chi_square_quantile(2, 0.999), 13.8155, 1e-3);
+  EXPECT_NEAR(chi_square_quantile(1, 0.95), 3.8415, 1e-3);
+  EXPECT_NEAR(chi_square_quantile(3, 0.999), 16.2662, 1e-3);
+  EXPECT_NEAR(chi_square_quantile(5, 0.99), 15.0863, 1e-3);
+  EXPECT_NEAR(chi_square_quantile(20, 0.5), 19.3374, 1e-3);
+  EXPECT_THROW(chi_square_quantile(0, 0.5), std::invalid_argument);
+  EXPECT_THROW(chi_square_quantile(2, 1.0), std::invalid_argument);
+}
+
+// With 2 px noise, a camera 10 px off passes the chi-square test at 0.999 (its residual after
+// the fit is under 4 sigma, the total under the 3-degree-of-freedom quantile): the 4 px gate
+// drops it, the chi-square gate keeps it; a wrong blob 60 px away is dropped by both.
+TEST(ChiSquareGate, KeepsANoisyCorrectCameraAndDropsAWrongBlob) {
+  const CameraRig rig = domain::default_camera_rig();
+  const Eigen::Vector3d p(1.2, 0.1, 0.3);
+  TriangulationOptions pixels;
+  TriangulationOptions chi;
+  chi.gate = TriangulationGate::kChiSquare;
+  chi.pixel_noise_px = 2.0;
+  const Triangulator t_px(rig, pixels), t_chi(rig, chi);
+  auto obs = observe(rig, p, {0, 1, 2});
+  obs[1].pixel += Eigen::Vector2d(0.0, 10.0);
+  const auto a = t_px.triangulate(obs);
+  const auto b = t_chi.triangulate(obs);
+  ASSERT_TRUE(a.ok());
+  ASSERT_TRUE(b.ok());
+  EXPECT_EQ(a.cameras_rejected, std::vector<std::size_t>{1});
+  EXPECT_TRUE(b.cameras_rejected.empty());
+  EXPECT_EQ(b.cameras_used.size(), 3u);
+  EXPECT_GT(b.chi_square, 0);
+  for (const auto& r : b.residuals) {
+    EXPECT_DOUBLE_EQ(r.sigma_px, 2.0);
+    EXPECT_NEAR(r.normalized, r.error_px * r.error_px / 4.0, 1e-12);
+    EXPECT_GT(r.leverage, 0);
+    EXPECT_LT(r.leverage, 2);
+  }
+  double lev = 0;
+  for (const auto& r : b.residuals) lev += r.leverage;
+  EXPECT_NEAR(lev, 3.0, 1e-6);  // the trace of the hat matrix: the point's 3 parameters
+  obs[1].pixel += Eigen::Vector2d(0.0, 50.0);
+  const auto c = t_chi.triangulate(obs);
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c.cameras_rejected, std::vector<std::size_t>{1});
+  ASSERT_EQ(c.rejected_residuals.size(), 1u);
+  EXPECT_GT(c.rejected_residuals[0].error_px, 50);
+  EXPECT_LT((c.point - p).norm(), 1e-6);
+  // Per-camera sigmas: camera 1 declared noisy enough keeps the 60 px blob (with the
+  // refinement, whose weights keep the blob from pulling the point off the other cameras).
+  TriangulationOptions chi_ml = chi;
+  chi_ml.refine = true;
+  const std::vector<double> sig = {2, 40, 2, 2, 2};
+  const auto d = Triangulator(rig, chi_ml).triangulate(obs, sig);
+  ASSERT_TRUE(d.ok());
+  EXPECT_TRUE(d.cameras_rejected.empty());
+  // Wrong number of sigmas, or a non-positive one: invalid input naming the problem.
+  const std::vector<double> short_sig = {2, 2};
+  EXPECT_EQ(t_chi.triangulate(obs, short_sig).status, TriangulationStatus::kInvalidInput);
+  const std::vector<double> zero = {2, 0, 2, 2, 2};
+  const auto z = t_chi.triangulate(obs, zero);
+  EXPECT_EQ(z.status, TriangulationStatus::kInvalidInput);
+  EXPECT_THAT(z.message, HasSubstr("cam1"));
+  // Two cameras: the total test (1 degree of freedom) refuses a point nothing can repair.
+  auto two = observe(rig, p, {0, 1});
+  two[0].pixel += Eigen::Vector2d(0.0, 30.0);
+  const auto e = t_chi.triangulate(two);
+  EXPECT_EQ(e.status, TriangulationStatus::kReprojectionTooLarge);
+  EXPECT_THAT(e.message, HasSubstr("chi-square"));
+  TriangulationOptions bad = chi;
+  bad.gate_confidence = 1.0;
+  EXPECT_THROW(Triangulator(rig, bad), std::invalid_argument);
+  bad = chi;
+  bad.pixel_noise_px = 0;
+  EXPECT_THROW(Triangulator(rig, bad), std::invalid_argument);
+}
+
+// The refinement minimises the weighted distorted-pixel error: never above the solve's, exact
+// for noise-free pixels, and guarded where it cannot run.
+TEST(Refinement, NeverRaisesTheWeightedErrorAndIsGuarded) {
+  const CameraRig rig = domain::default_camera_rig();
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> n(0, 1.0);
+  for (const auto method : {TriangulationMethod::kLinear, TriangulationMethod::kIterative}) {
+    TriangulationOptions plain;
+    plain.method = method;
+    plain.max_reprojection_error_px = 0;
+    TriangulationOptions refined = plain;
+    refined.refine = true;
+    const Triangulator a(rig, plain), b(rig, refined);
+    const std::vector<double> sig = {0.5, 1.0, 2.0, 4.0, 1.0};
+    int improved = 0;
+    for (int i = 0; i < 200; ++i) {
+      const Eigen::Vector3d p(0.2 + 0.012 * i, 0.3 * std::sin(i), 0.1 + 0.002 * i);
+      auto obs = observe(rig, p, {0, 1, 2, 3});
+      for (auto& o : obs) o.pixel += sig[o.camera] * Eigen::Vector2d(n(rng), n(rng));
+      const auto ra = a.triangulate(obs, sig);
+      const auto rb = b.triangulate(obs, sig);
+      ASSERT_TRUE(ra.ok());
+      ASSERT_TRUE(rb.ok());
+      EXPECT_EQ(ra.refinement, RefinementOutcome::kOff);
+      EXPECT_NE(rb.refinement, RefinementOutcome::kGuarded);
+      EXPECT_LE(rb.chi_square, ra.chi_square * (1 + 1e-12)) << i;
+      if (rb.refinement == RefinementOutcome::kRefined && rb.chi_square < ra.chi_square * 0.999) ++improved;
+      ASSERT_TRUE(rb.point.allFinite());
+    }
+    EXPECT_GT(improved, 100);  // unequal noise: the weights matter
+    // Noise-free: the refined point is the true one.
+    const Eigen::Vector3d q(1.0, -0.2, 0.25);
+    const auto exact = b.triangulate(observe(rig, q, {0, 2, 3}));
+    ASSERT_TRUE(exact.ok());
+    EXPECT_LT((exact.point - q).norm(), 1e-7);
+  }
+  // Guard: a start behind a camera, or two identical cameras (no depth), keeps the point.
+  std::vector<const domain::CameraModel*> cams = {&rig.cameras[0], &rig.cameras[1]};
+  const Eigen::Vector3d q(1.0, -0.2, 0.25);
+  const std::vector<Eigen::Vector2d> px = {*rig.cameras[0].project(q), *rig.cameras[1].project(q)};
+  const std::vector<double> sig = {1, 1};
+  Eigen::Vector3d behind = rig.cameras[0].camera_center() + (rig.cameras[0].camera_center() - q);
+  const Eigen::Vector3d before = behind;
+  EXPECT_EQ(refine_point(cams, px, sig, behind, 10, 0.05), RefinementOutcome::kGuarded);
+  EXPECT_EQ(behind, before);
+  std::vector<const domain::CameraModel*> same = {&rig.cameras[0], &rig.cameras[0]};
+  const std::vector<Eigen::Vector2d> px_same = {px[0], px[0]};
+  Eigen::Vector3d start = q + Eigen::Vector3d(0.01, 0, 0);
+  EXPECT_EQ(refine_point(same, px_same, sig, start, 10, 0.05), RefinementOutcome::kGuarded);
+  Eigen::Vector3d nan_point(std::nan(""), 0, 0);
+  EXPECT_EQ(refine_point(cams, px, sig, nan_point, 10, 0.05), RefinementOutcome::kGuarded);
+  const std::vector<double> bad_sig = {1, std::nan("")};
+  Eigen::Vector3d s2 = q;
+  EXPECT_EQ(refine_point(cams, px, bad_sig, s2, 10, 0.05), RefinementOutcome::kGuarded);
+  // From a displaced start it converges to the true point.
+  Eigen::Vector3d from = q + Eigen::Vector3d(0.02, -0.01, 0.015);
+  int it = 0;
+  EXPECT_EQ(refine_point(cams, px, sig, from, 20, 0.05, &it), RefinementOutcome::kRefined);
+  EXPECT_LT((from - q).norm(), 1e-7);
+  EXPECT_GT(it, 0);
+}
+
+// The online estimate recovers unequal per-camera noises, including through the gate's drops,
+// and starts from the prior.
+TEST(PixelNoiseEstimator, RecoversPerCameraNoiseOnline) {
+  const CameraRig rig = domain::default_camera_rig();
+  TriangulationOptions opt;
+  opt.gate = TriangulationGate::kChiSquare;
+  opt.refine = true;
+  const Triangulator tri(rig, opt);
+  PixelNoiseEstimator est(rig.cameras.size(), 1.0);
+  EXPECT_EQ(est.sigma(2), 1.0);
+  const std::vector<double> truth = {0.3, 0.6, 1.2, 2.4};
+  std::mt19937_64 rng(8);
+  std::normal_distribution<double> n(0, 1.0);
+  std::uniform_real_distribution<double> ux(0.2, 2.6), uy(-0.6, 0.6), uz(0.05, 0.5);
+  for (int i = 0; i < 6000; ++i) {
+    const Eigen::Vector3d p(ux(rng), uy(rng), uz(rng));
+    auto obs = observe(rig, p, {0, 1, 2, 3});
+    for (auto& o : obs) o.pixel += truth[o.camera] * Eigen::Vector2d(n(rng), n(rng));
+    est.add(tri.triangulate(obs, est.sigmas()));
+  }
+  for (std::size_t c = 0; c < 4; ++c) {
+    EXPECT_NEAR(est.sigma(c), truth[c], 0.08 * truth[c]) << c;
+    EXPECT_GT(est.samples(c), 5000u) << c;
+  }
+  EXPECT_EQ(est.sigma(4), 1.0);  // never observed: the prior
+  EXPECT_THROW(PixelNoiseEstimator(2, 0.0), std::invalid_argument);
+  EXPECT_THROW(PixelNoiseEstimator(2, 1.0, 0), std::invalid_argument);
+}
+
+TEST(ResidualHistogram, CountAndQuantiles) {
+  ResidualHistogram h;
+  EXPECT_EQ(h.quantile(0.5), 0);
+  for (int i = 1; i <= 1000; ++i) h.add(0.01 * i);  // 0.01 .. 10 px
+  h.add(std::nan(""));                               // ignored
+  h.add(500);                                        // into the last bin
+  EXPECT_EQ(h.count(), 1001u);
+  EXPECT_NEAR(h.quantile(0.5), 5.0, 0.02);
+  EXPECT_NEAR(h.quantile(0.9), 9.0, 0.02);
+  EXPECT_NEAR(h.quantile(1.0), 100.0, 0.011);
 }
 
 }  // namespace

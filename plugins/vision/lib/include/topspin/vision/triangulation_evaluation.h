@@ -28,7 +28,24 @@ struct TriangulationEvalRow {
   int points = 0;             // triangulated (ok) points
   int attempted = 0;          // points visible in all requested cameras
   double rms_mm = 0, mean_mm = 0, p95_mm = 0, max_mm = 0;
+  double median_mm = 0, p90_mm = 0;
   double reprojection_rms_px = 0;  // mean over points of the per-point RMS
+  int points_with_rejection = 0;   // solved points from which the gate dropped a camera
+  int refined = 0;                 // solved points whose refinement outcome is kRefined
+  std::vector<double> sigma_px;    // per requested camera: the pixel noise in use at the end
+};
+
+// One configuration of the triangulator for evaluate_triangulation().
+struct TriangulationEvalConfig {
+  std::string label;                // row label; empty: "<n> cameras, <method>"
+  TriangulationOptions options;     // method, gate, refinement...
+  // Chi-square gate: estimate each camera's pixel noise online from the accepted points
+  // (PixelNoiseEstimator with options.pixel_noise_px as the prior, window 2000) instead of using
+  // options.pixel_noise_px throughout.
+  bool estimate_noise = false;
+  // The true pixel noise of requested camera k is noise_px * noise_scale[k] (empty: all 1), for
+  // rigs whose cameras differ in detection noise.
+  std::vector<double> noise_scale;
 };
 
 // Throws std::invalid_argument if a camera id is in neither rig or fewer than 2 ids are given.
@@ -36,6 +53,27 @@ TriangulationEvalRow evaluate_triangulation(const domain::CameraRig& truth, cons
                                             const std::vector<Eigen::Vector3d>& points,
                                             const std::vector<std::string>& camera_ids, TriangulationMethod method,
                                             double noise_px, std::uint64_t seed);
+
+// The same with any options (evaluate_triangulation above uses TriangulationOptions{} with the
+// given method: the fixed 4 px gate, no refinement). Points are triangulated in order, so an
+// online noise estimate sees them as a run would.
+TriangulationEvalRow evaluate_triangulation(const domain::CameraRig& truth, const domain::CameraRig& estimate,
+                                            const std::vector<Eigen::Vector3d>& points,
+                                            const std::vector<std::string>& camera_ids,
+                                            const TriangulationEvalConfig& config, double noise_px, std::uint64_t seed);
+
+// A broadcast-style rig: three 1920x1080 cameras with f = 5600 px about 25 m from the table
+// (one behind each end, raised, and one at the side), no distortion: 1 px is about 4.5 mm at
+// the ball, so the detection noise of such footage (a few px) is far above the lab's.
+domain::CameraRig broadcast_camera_rig();
+
+// Per-axis Gaussian standard deviation whose radial error has the given median
+// (median |n| = sigma sqrt(2 ln 2) for a 2D isotropic Gaussian).
+double sigma_from_median_radial_error(double median_px);
+
+// Markdown table for the gate comparison: | configuration | attempted | solved | unsolved |
+// gate dropped a camera | median | p90 | RMS | max (mm) |
+std::string triangulation_gate_table_markdown(const std::vector<TriangulationEvalRow>& rows);
 
 // Every sample of every flight CSV (`t,x,y,z`, metres) under `folder` and its subfolders,
 // converted from the data set's frame (x from the launcher end, z up from the floor, table at
