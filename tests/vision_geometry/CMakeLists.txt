@@ -32,3 +32,13 @@ topspin_add_test(vision_fuzz_regressions_test
   SOURCES fuzz_regressions_test.cpp vision_geometry_fuzz_entry.cpp
   LIBRARIES topspin_vision_geometry_lib
   LABELS vision_geometry)
+# Real photographs (OpenCV's stereo sample pairs from Debian's opencv-doc) and rendered ChArUco
+# views; the board spec parser.
+topspin_add_test(vision_calibration_target_test
+  SOURCES calibration_target_test.cpp
+  LIBRARIES topspin_vision_geometry_lib opencv_calib3d opencv_aruco
+  LABELS vision_geometry)
+topspin_add_test(vision_calibration_real_test
+  SOURCES calibration_real_test.cpp
+  LIBRARIES topspin_vision_geometry_lib
+  LABELS vision_geometry)

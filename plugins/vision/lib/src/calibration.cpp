@@ -151,13 +151,72 @@ std::vector<cv::Point2f> to_cv(const std::vector<Eigen::Vector2d>& pts) {
   return out;
 }
 
+// One camera's view of the board: the points it found, by id.
+struct BoardView2D {
+  std::vector<int> ids;
+  std::vector<Eigen::Vector2d> px;
+  std::map<int, std::size_t> at;  // id -> index
+  bool partial = false;
+};
+
 struct CameraState {
   const CameraDetections* det = nullptr;
-  std::map<std::string, const ViewDetection*> views;   // full-grid views by name
+  std::map<std::string, BoardView2D> views;                 // usable views by name
   std::map<std::string, Eigen::Isometry3d> cam_from_board;  // from calibrateCamera
   double intr[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
   std::optional<Eigen::Isometry3d> cam_from_master;
 };
+
+// Points two views share: object points and both cameras' pixels, in id order.
+struct CommonPoints {
+  std::vector<cv::Point3f> obj;
+  std::vector<cv::Point2f> a, b;
+};
+
+CommonPoints common_points(const BoardView2D& va, const BoardView2D& vb, const std::vector<Eigen::Vector3d>& obj) {
+  CommonPoints out;
+  for (std::size_t i = 0; i < va.ids.size(); ++i) {
+    const auto it = vb.at.find(va.ids[i]);
+    if (it == vb.at.end()) continue;
+    const auto& p = obj[static_cast<std::size_t>(va.ids[i])];
+    out.obj.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+    out.a.emplace_back(static_cast<float>(va.px[i].x()), static_cast<float>(va.px[i].y()));
+    out.b.emplace_back(static_cast<float>(vb.px[it->second].x()), static_cast<float>(vb.px[it->second].y()));
+  }
+  return out;
+}
+
+cv::Mat k_matrix(const double* in) { return (cv::Mat_<double>(3, 3) << in[0], 0, in[2], 0, in[1], in[3], 0, 0, 1); }
+cv::Mat d_vector(const double* in) { return (cv::Mat_<double>(1, 5) << in[4], in[5], in[6], in[7], in[8]); }
+
+// The average epipolar error of OpenCV's stereo_calib sample: points of both images undistorted
+// (to pixels of the same camera matrix), F from the two models and b_from_a, and per point pair
+// |x_a . F^T x_b| / |(F^T x_b)_xy| + |x_b . F x_a| / |(F x_a)_xy|. Adds to *sum and *count.
+void add_epipolar_error(const double* intr_a, const double* intr_b, const Eigen::Isometry3d& b_from_a,
+                        const std::vector<cv::Point2f>& pa, const std::vector<cv::Point2f>& pb, double* sum, int* count) {
+  if (pa.empty()) return;
+  std::vector<cv::Point2f> ua, ub;
+  cv::undistortPoints(pa, ua, k_matrix(intr_a), d_vector(intr_a), cv::noArray(), k_matrix(intr_a));
+  cv::undistortPoints(pb, ub, k_matrix(intr_b), d_vector(intr_b), cv::noArray(), k_matrix(intr_b));
+  const Eigen::Matrix3d r = b_from_a.linear();
+  const Eigen::Vector3d t = b_from_a.translation();
+  Eigen::Matrix3d tx;
+  tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
+  Eigen::Matrix3d ka, kb;
+  ka << intr_a[0], 0, intr_a[2], 0, intr_a[1], intr_a[3], 0, 0, 1;
+  kb << intr_b[0], 0, intr_b[2], 0, intr_b[1], intr_b[3], 0, 0, 1;
+  const Eigen::Matrix3d f = kb.inverse().transpose() * tx * r * ka.inverse();
+  for (std::size_t i = 0; i < ua.size(); ++i) {
+    const Eigen::Vector3d xa(ua[i].x, ua[i].y, 1), xb(ub[i].x, ub[i].y, 1);
+    const Eigen::Vector3d lb = f * xa, la = f.transpose() * xb;
+    const double nb = lb.head<2>().norm(), na = la.head<2>().norm();
+    if (!(nb > 0) || !(na > 0)) continue;
+    const double e = std::abs(xb.dot(lb)) / nb + std::abs(xa.dot(la)) / na;
+    if (!std::isfinite(e)) continue;
+    *sum += e;
+    ++*count;
+  }
+}
 
 domain::CameraIntrinsics to_intrinsics(const double* intr) {
   domain::CameraIntrinsics k;
@@ -187,39 +246,87 @@ std::string_view trim(std::string_view s) {
 
 }  // namespace
 
-FolderDetections detect_in_image_folders(const std::filesystem::path& root, const CircleGridSpec& spec) {
-  spec.validate();
+namespace {
+
+struct CameraImages {
+  std::string id;
+  std::string where;  // folder or "root/<prefix>*", for skips
+  std::vector<std::pair<fs::path, std::string>> images;  // path, view name
+};
+
+std::string camera_id_problem(const std::string& id) {
+  domain::CameraModel probe;
+  probe.id = id;
+  probe.width = probe.height = 1;
+  probe.intrinsics = {1, 1, 0, 0, {}};
+  return probe.validate();
+}
+
+}  // namespace
+
+FolderDetections detect_in_image_folders(const std::filesystem::path& root, const BoardSpec& board,
+                                         const ImageLayout& layout, const BoardDetectOptions& detect) {
+  board.validate();
   std::error_code ec;
   if (!fs::is_directory(root, ec)) throw std::runtime_error(root.string() + ": not a directory");
-  std::vector<fs::path> cam_dirs;
-  for (const auto& entry : fs::directory_iterator(root, ec)) {
-    if (entry.is_directory()) cam_dirs.push_back(entry.path());
-  }
-  std::sort(cam_dirs.begin(), cam_dirs.end());
   FolderDetections out;
-  for (const auto& dir : cam_dirs) {
+  std::vector<CameraImages> cameras;
+  if (layout.camera_prefixes.empty()) {
+    std::vector<fs::path> cam_dirs;
+    for (const auto& entry : fs::directory_iterator(root, ec)) {
+      if (entry.is_directory()) cam_dirs.push_back(entry.path());
+    }
+    std::sort(cam_dirs.begin(), cam_dirs.end());
+    for (const auto& dir : cam_dirs) {
+      CameraImages cam{dir.filename().string(), dir.string(), {}};
+      const std::string problem = camera_id_problem(cam.id);
+      if (!problem.empty()) {
+        out.skips.push_back({cam.id, dir.string(), "folder name is not a camera id: " + problem});
+        continue;
+      }
+      for (const auto& entry : fs::directory_iterator(dir, ec)) {
+        if (entry.is_regular_file() && is_image_file(entry.path())) {
+          cam.images.emplace_back(entry.path(), entry.path().stem().string());
+        }
+      }
+      cameras.push_back(std::move(cam));
+    }
+  } else {
+    std::set<std::string> seen;
+    for (const auto& id : layout.camera_prefixes) {
+      const std::string problem = camera_id_problem(id);
+      if (!problem.empty()) throw std::runtime_error("camera id '" + id + "': " + problem);
+      if (!seen.insert(id).second) throw std::runtime_error("camera id '" + id + "' given twice");
+      cameras.push_back({id, (root / (id + "*")).string(), {}});
+    }
+    for (const auto& entry : fs::directory_iterator(root, ec)) {
+      if (!entry.is_regular_file() || !is_image_file(entry.path())) continue;
+      const std::string stem = entry.path().stem().string();
+      std::size_t best = cameras.size();
+      for (std::size_t c = 0; c < cameras.size(); ++c) {
+        const std::string& id = cameras[c].id;
+        if (stem.rfind(id, 0) == 0 && (best == cameras.size() || id.size() > cameras[best].id.size())) best = c;
+      }
+      if (best == cameras.size()) continue;
+      const std::string view = stem.substr(cameras[best].id.size());
+      if (view.empty()) {
+        out.skips.push_back({cameras[best].id, entry.path().filename().string(),
+                             "no view name after the camera id in the file name"});
+        continue;
+      }
+      cameras[best].images.emplace_back(entry.path(), view);
+    }
+  }
+  for (auto& ci : cameras) {
+    std::sort(ci.images.begin(), ci.images.end());
     CameraDetections cam;
-    cam.camera_id = dir.filename().string();
-    domain::CameraModel probe;
-    probe.id = cam.camera_id;
-    probe.width = probe.height = 1;
-    probe.intrinsics = {1, 1, 0, 0, {}};
-    const std::string id_problem = probe.validate();
-    if (!id_problem.empty()) {
-      out.skips.push_back({cam.camera_id, dir.string(), "folder name is not a camera id: " + id_problem});
-      continue;
-    }
-    std::vector<fs::path> images;
-    for (const auto& entry : fs::directory_iterator(dir, ec)) {
-      if (entry.is_regular_file() && is_image_file(entry.path())) images.push_back(entry.path());
-    }
-    std::sort(images.begin(), images.end());
-    for (const auto& img_path : images) {
+    cam.camera_id = ci.id;
+    for (const auto& [img_path, view] : ci.images) {
       const std::string name = img_path.filename().string();
       cv::Mat img;
       try {
         img = cv::imread(img_path.string(), cv::IMREAD_GRAYSCALE);
-      } catch (const cv::Exception& e) {
+      } catch (const cv::Exception&) {
         img.release();
       }
       if (img.empty()) {
@@ -236,23 +343,31 @@ FolderDetections detect_in_image_folders(const std::filesystem::path& root, cons
                                  std::to_string(cam.height)});
         continue;
       }
-      auto centres = detect_circle_grid(img, spec);
-      if (!centres) {
-        out.skips.push_back({cam.camera_id, name, "circle grid not found"});
+      BoardDetection found = detect_board(img, board, detect);
+      if (!found.found) {
+        out.skips.push_back({cam.camera_id, name, found.reason});
         continue;
       }
-      cam.views.push_back({img_path.stem().string(), std::move(*centres)});
+      cam.views.push_back({view, std::move(found.points), std::move(found.ids)});
     }
     if (cam.width == 0) {
-      out.skips.push_back({cam.camera_id, dir.string(), "no readable image in the camera folder"});
+      out.skips.push_back({cam.camera_id, ci.where, "no readable image of this camera"});
       continue;
     }
     out.cameras.push_back(std::move(cam));
   }
   if (out.cameras.empty() && out.skips.empty()) {
-    throw std::runtime_error(root.string() + ": no camera folders (expected <root>/<camera_id>/<view>.png)");
+    throw std::runtime_error(root.string() + (layout.camera_prefixes.empty()
+                                                  ? ": no camera folders (expected <root>/<camera_id>/<view>.png)"
+                                                  : ": no image named <camera_id><view>.<ext> of the given cameras"));
   }
   return out;
+}
+
+FolderDetections detect_in_image_folders(const std::filesystem::path& root, const CircleGridSpec& spec) {
+  BoardSpec board;
+  board.circles = spec;
+  return detect_in_image_folders(root, board);
 }
 
 std::optional<Eigen::Isometry3d> fit_rigid_transform(const std::vector<Eigen::Vector3d>& src,
@@ -339,8 +454,9 @@ std::vector<KnownPoint> read_known_points_csv(const std::string& path) {
 CalibrationResult calibrate_rig(const std::vector<CameraDetections>& detections, const CalibrationOptions& options,
                                 const std::vector<KnownPoint>& known_points,
                                 const std::vector<KnownBoardPose>& known_boards) {
-  options.grid.validate();
+  options.board.validate();
   if (options.min_views_per_camera < 1) throw std::invalid_argument("CalibrationOptions::min_views_per_camera must be >= 1");
+  if (options.min_points_per_view < 4) throw std::invalid_argument("CalibrationOptions::min_points_per_view must be >= 4");
   if (!(options.pixel_sigma_px > 0) || !(options.distance_sigma_m > 0)) {
     throw std::invalid_argument("CalibrationOptions: pixel_sigma_px and distance_sigma_m must be > 0");
   }
@@ -348,10 +464,20 @@ CalibrationResult calibrate_rig(const std::vector<CameraDetections>& detections,
 
   CalibrationResult result;
   if (detections.size() < 2) return failure(result, "need at least 2 cameras, got " + std::to_string(detections.size()));
-  const int n_pts = options.grid.count();
-  std::vector<cv::Point3f> obj_cv;
-  const std::vector<Eigen::Vector3d> obj = options.grid.object_points();
-  for (const auto& p : obj) obj_cv.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.0f);
+  const BoardSpec& board = options.board;
+  const bool partial_ok = board.partial_views();
+  const int n_pts = board.point_count();
+  const std::vector<Eigen::Vector3d> obj = board.object_points();
+  const std::string point_word = board.type == BoardType::circles ? "circle centres" : "corners";
+  const int min_points = partial_ok ? options.min_points_per_view : n_pts;
+  const auto obj_cv_of = [&](const BoardView2D& v) {
+    std::vector<cv::Point3f> out;
+    for (int id : v.ids) {
+      const auto& p = obj[static_cast<std::size_t>(id)];
+      out.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+    }
+    return out;
+  };
 
   // Cameras, master.
   std::vector<CameraState> cams(detections.size());
@@ -362,13 +488,40 @@ CalibrationResult calibrate_rig(const std::vector<CameraDetections>& detections,
     if (d.width <= 0 || d.height <= 0) return failure(result, "camera '" + d.camera_id + "': unknown image size");
     cams[c].det = &d;
     for (const auto& v : d.views) {
-      bool finite = static_cast<int>(v.centres.size()) == n_pts;
-      for (const auto& p : v.centres) finite = finite && p.allFinite();
-      if (!finite) {
-        result.skips.push_back({d.camera_id, v.view, "expected " + std::to_string(n_pts) + " finite circle centres"});
+      BoardView2D bv;
+      std::string problem;
+      if (v.ids.empty()) {
+        if (static_cast<int>(v.centres.size()) != n_pts) {
+          problem = "expected " + std::to_string(n_pts) + " finite " + point_word;
+        } else {
+          for (int i = 0; i < n_pts; ++i) bv.ids.push_back(i);
+        }
+      } else if (v.ids.size() != v.centres.size()) {
+        problem = std::to_string(v.ids.size()) + " point ids for " + std::to_string(v.centres.size()) + " points";
+      } else {
+        bv.ids = v.ids;
+      }
+      for (std::size_t i = 0; problem.empty() && i < bv.ids.size(); ++i) {
+        const int id = bv.ids[i];
+        if (id < 0 || id >= n_pts) {
+          problem = "point id " + std::to_string(id) + " is not on the board (0.." + std::to_string(n_pts - 1) + ")";
+        } else if (!v.centres[i].allFinite()) {
+          problem = "expected " + std::to_string(n_pts) + " finite " + point_word;
+        } else if (!bv.at.emplace(id, i).second) {
+          problem = "point id " + std::to_string(id) + " appears twice";
+        }
+      }
+      if (problem.empty() && static_cast<int>(bv.ids.size()) < min_points) {
+        problem = partial_ok ? std::to_string(bv.ids.size()) + " board points, need " + std::to_string(min_points)
+                             : "expected all " + std::to_string(n_pts) + " " + point_word + " (this board is found whole)";
+      }
+      if (!problem.empty()) {
+        result.skips.push_back({d.camera_id, v.view, problem});
         continue;
       }
-      if (!cams[c].views.emplace(v.view, &v).second) {
+      bv.px = v.centres;
+      bv.partial = static_cast<int>(bv.ids.size()) < n_pts;
+      if (!cams[c].views.emplace(v.view, std::move(bv)).second) {
         result.skips.push_back({d.camera_id, v.view, "duplicate view name"});
       }
     }
@@ -397,16 +550,18 @@ CalibrationResult calibrate_rig(const std::vector<CameraDetections>& detections,
     auto& rep = result.cameras[c];
     rep.id = cs.det->camera_id;
     rep.views_detected = static_cast<int>(cs.views.size());
+    for (const auto& [name, v] : cs.views) rep.views_partial += v.partial ? 1 : 0;
     if (rep.views_detected < options.min_views_per_camera) {
       return failure(result, "camera " + rep.id + " has " + std::to_string(rep.views_detected) +
-                                 " views with the full grid, need " + std::to_string(options.min_views_per_camera));
+                                 (partial_ok ? " usable board views" : " views with the full grid") + ", need " +
+                                 std::to_string(options.min_views_per_camera));
     }
     std::vector<std::vector<cv::Point3f>> op;
     std::vector<std::vector<cv::Point2f>> ip;
     std::vector<std::string> names;
     for (const auto& [name, v] : cs.views) {
-      op.push_back(obj_cv);
-      ip.push_back(to_cv(v->centres));
+      op.push_back(obj_cv_of(v));
+      ip.push_back(to_cv(v.px));
       names.push_back(name);
     }
     cv::Mat k, dist;
@@ -439,7 +594,20 @@ CalibrationResult calibrate_rig(const std::vector<CameraDetections>& detections,
     for (std::size_t i = 0; i < names.size(); ++i) cs.cam_from_board[names[i]] = from_cv(rvecs[i], tvecs[i]);
   }
 
-  // 2. Stereo initialisation against the master (chained where needed).
+  // 2. Stereo initialisation against the master (chained where needed). A view counts for a
+  // pair when both cameras saw at least min_points of the same board points.
+  const auto shared_views = [&](std::size_t a, std::size_t b) {
+    std::vector<std::string> out;
+    for (const auto& [name, v] : cams[a].views) {
+      const auto it = cams[b].views.find(name);
+      if (it == cams[b].views.end()) continue;
+      int common = 0;
+      for (int id : v.ids) common += it->second.at.count(id) ? 1 : 0;
+      if (common >= std::min(min_points, n_pts)) out.push_back(name);
+    }
+    return out;
+  };
+  std::vector<std::size_t> stereo_ref(cams.size(), cams.size());
   cams[master].cam_from_master = Eigen::Isometry3d::Identity();
   result.cameras[master].stereo_reference = "";
   bool progress = true;
@@ -452,8 +620,7 @@ CalibrationResult calibrate_rig(const std::vector<CameraDetections>& detections,
       std::size_t best_common = 0;
       for (std::size_t r = 0; r < cams.size(); ++r) {
         if (!cams[r].cam_from_master || r == c) continue;
-        std::size_t common = 0;
-        for (const auto& [name, v] : cams[c].views) common += cams[r].views.count(name);
+        const std::size_t common = shared_views(c, r).size();
         if (common == 0) continue;
         if (r == master || (best != master && common > best_common)) {
           best = r;
@@ -464,22 +631,14 @@ CalibrationResult calibrate_rig(const std::vector<CameraDetections>& detections,
       if (best == cams.size()) continue;
       std::vector<std::vector<cv::Point3f>> op;
       std::vector<std::vector<cv::Point2f>> ip_r, ip_c;
-      for (const auto& [name, v] : cams[c].views) {
-        const auto it = cams[best].views.find(name);
-        if (it == cams[best].views.end()) continue;
-        op.push_back(obj_cv);
-        ip_r.push_back(to_cv(it->second->centres));
-        ip_c.push_back(to_cv(v->centres));
+      for (const auto& name : shared_views(best, c)) {
+        CommonPoints cp = common_points(cams[best].views.at(name), cams[c].views.at(name), obj);
+        op.push_back(std::move(cp.obj));
+        ip_r.push_back(std::move(cp.a));
+        ip_c.push_back(std::move(cp.b));
       }
-      // Explicit cv::Mat return: the comma initialiser must not outlive its temporary matrix.
-      const auto kmat = [](const double* in) -> cv::Mat {
-        return (cv::Mat_<double>(3, 3) << in[0], 0, in[2], 0, in[1], in[3], 0, 0, 1);
-      };
-      const auto dvec = [](const double* in) -> cv::Mat {
-        return (cv::Mat_<double>(1, 5) << in[4], in[5], in[6], in[7], in[8]);
-      };
-      cv::Mat k_r = kmat(cams[best].intr), d_r = dvec(cams[best].intr);
-      cv::Mat k_c = kmat(cams[c].intr), d_c = dvec(cams[c].intr);
+      cv::Mat k_r = k_matrix(cams[best].intr), d_r = d_vector(cams[best].intr);
+      cv::Mat k_c = k_matrix(cams[c].intr), d_c = d_vector(cams[c].intr);
       cv::Mat rr, tt, e, f;
       double rms = 0;
       try {
@@ -496,6 +655,7 @@ CalibrationResult calibrate_rig(const std::vector<CameraDetections>& detections,
       cams[c].cam_from_master = c_from_r * *cams[best].cam_from_master;
       result.cameras[c].stereo_rms_px = rms;
       result.cameras[c].stereo_reference = cams[best].det->camera_id;
+      stereo_ref[c] = best;
       progress = true;
     }
   }
@@ -505,52 +665,107 @@ CalibrationResult calibrate_rig(const std::vector<CameraDetections>& detections,
                                  " shares no board view with the master camera or any camera linked to it");
     }
   }
+  // Epipolar error of every camera against its stereo reference, for the current models.
+  const auto epipolar = [&](const std::vector<const double*>& intr, const std::vector<Eigen::Isometry3d>& cam_from_master,
+                            bool final) {
+    double all_sum = 0;
+    int all_n = 0;
+    for (std::size_t c = 0; c < cams.size(); ++c) {
+      const std::size_t r = stereo_ref[c];
+      if (r == cams.size()) continue;
+      double sum = 0;
+      int n = 0;
+      for (const auto& name : shared_views(r, c)) {
+        const CommonPoints cp = common_points(cams[r].views.at(name), cams[c].views.at(name), obj);
+        add_epipolar_error(intr[r], intr[c], cam_from_master[c] * cam_from_master[r].inverse(), cp.a, cp.b, &sum, &n);
+      }
+      (final ? result.cameras[c].final_epipolar_px : result.cameras[c].stereo_epipolar_px) = n ? sum / n : 0.0;
+      result.cameras[c].epipolar_points = n;
+      all_sum += sum;
+      all_n += n;
+    }
+    (final ? result.final_epipolar_px : result.stereo_epipolar_px) = all_n ? all_sum / all_n : 0.0;
+  };
+  {
+    std::vector<const double*> intr;
+    std::vector<Eigen::Isometry3d> poses0;
+    for (const auto& cs : cams) {
+      intr.push_back(cs.intr);
+      poses0.push_back(*cs.cam_from_master);
+    }
+    epipolar(intr, poses0, false);
+  }
 
-  // 3. Bundle adjustment over views seen by >= 2 cameras.
+  // 3. Bundle adjustment over views seen by >= 2 cameras; in each, the board points that
+  // >= 2 cameras saw.
   std::map<std::string, std::vector<std::size_t>> view_cams;
   for (std::size_t c = 0; c < cams.size(); ++c) {
     for (const auto& [name, v] : cams[c].views) view_cams[name].push_back(c);
   }
+  std::map<std::string, std::map<int, Eigen::Vector3d>> points;  // master frame, by view and id
   std::vector<std::string> ba_views;
   for (const auto& [name, cs] : view_cams) {
-    if (cs.size() >= 2) ba_views.push_back(name);
-  }
-  if (ba_views.empty()) return failure(result, "no board view was seen by two cameras");
-  result.adjustment_views = static_cast<int>(ba_views.size());
-
-  std::vector<PoseParams> poses(cams.size());
-  for (std::size_t c = 0; c < cams.size(); ++c) poses[c] = from_isometry(*cams[c].cam_from_master);
-  std::map<std::string, std::vector<Eigen::Vector3d>> points;  // master frame
-  for (const auto& name : ba_views) {
-    // Initial centres from the first camera (master preferred) that saw the view.
-    std::size_t ref = view_cams[name].front();
-    for (std::size_t c : view_cams[name]) {
+    if (cs.size() < 2) continue;
+    std::map<int, int> seen;
+    for (std::size_t c : cs) {
+      for (int id : cams[c].views.at(name).ids) ++seen[id];
+    }
+    std::vector<int> shared;
+    for (const auto& [id, n] : seen) {
+      if (n >= 2) shared.push_back(id);
+    }
+    if (static_cast<int>(shared.size()) < std::min(min_points, n_pts)) continue;
+    ba_views.push_back(name);
+    // Initial points from the board pose of the first camera (master preferred) that saw it.
+    std::size_t ref = cs.front();
+    for (std::size_t c : cs) {
       if (c == master) ref = c;
     }
     const Eigen::Isometry3d m_from_board = cams[ref].cam_from_master->inverse() * cams[ref].cam_from_board.at(name);
     auto& pts = points[name];
-    for (const auto& p : obj) pts.push_back(m_from_board * p);
+    for (int id : shared) pts[id] = m_from_board * obj[static_cast<std::size_t>(id)];
+  }
+  if (ba_views.empty()) return failure(result, "no board view was seen by two cameras");
+  result.adjustment_views = static_cast<int>(ba_views.size());
+  const std::set<std::string> ba_set(ba_views.begin(), ba_views.end());
+
+  std::vector<PoseParams> poses(cams.size());
+  for (std::size_t c = 0; c < cams.size(); ++c) poses[c] = from_isometry(*cams[c].cam_from_master);
+
+  struct Observation {
+    std::size_t cam;
+    double* point;
+    Eigen::Vector2d px;
+  };
+  std::vector<Observation> observations;
+  for (const auto& name : ba_views) {
+    auto& pts = points[name];
+    for (std::size_t c : view_cams[name]) {
+      const auto& v = cams[c].views.at(name);
+      for (std::size_t i = 0; i < v.ids.size(); ++i) {
+        const auto it = pts.find(v.ids[i]);
+        if (it != pts.end()) observations.push_back({c, it->second.data(), v.px[i]});
+      }
+    }
   }
 
   ceres::Problem::Options problem_options;
   ceres::Problem problem(problem_options);
-  const auto neighbours = options.grid.neighbours();
-  const auto add_reprojection = [&](std::size_t c, const std::string& name, int i, const Eigen::Vector2d& obs) {
+  const auto neighbours = board.neighbours();
+  for (const auto& o : observations) {
     auto* cost = new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 9, 6, 3>(
-        new ReprojectionResidual(obs, options.pixel_sigma_px));
+        new ReprojectionResidual(o.px, options.pixel_sigma_px));
     ceres::LossFunction* loss = options.huber_px > 0 ? new ceres::HuberLoss(options.huber_px / options.pixel_sigma_px) : nullptr;
-    problem.AddResidualBlock(cost, loss, cams[c].intr, poses[c].v, points[name][static_cast<std::size_t>(i)].data());
-  };
+    problem.AddResidualBlock(cost, loss, cams[o.cam].intr, poses[o.cam].v, o.point);
+  }
   for (const auto& name : ba_views) {
-    for (std::size_t c : view_cams[name]) {
-      const auto& v = *cams[c].views.at(name);
-      for (int i = 0; i < n_pts; ++i) add_reprojection(c, name, i, v.centres[static_cast<std::size_t>(i)]);
-    }
+    auto& pts = points[name];
     for (const auto& nb : neighbours) {
+      const auto ia = pts.find(nb.a), ib = pts.find(nb.b);
+      if (ia == pts.end() || ib == pts.end()) continue;
       auto* cost = new ceres::AutoDiffCostFunction<DistanceResidual, 1, 3, 3>(
           new DistanceResidual(nb.distance_m, options.distance_sigma_m));
-      problem.AddResidualBlock(cost, nullptr, points[name][static_cast<std::size_t>(nb.a)].data(),
-                               points[name][static_cast<std::size_t>(nb.b)].data());
+      problem.AddResidualBlock(cost, nullptr, ia->second.data(), ib->second.data());
     }
   }
   // Single-camera views (close-ups for the intrinsics) as rigid boards, when intrinsics are
@@ -560,12 +775,11 @@ CalibrationResult calibrate_rig(const std::vector<CameraDetections>& detections,
   if (options.refine_intrinsics) {
     for (std::size_t c = 0; c < cams.size(); ++c) {
       for (const auto& [name, v] : cams[c].views) {
-        if (view_cams[name].size() >= 2) continue;
+        if (ba_set.count(name)) continue;
         board_poses.push_back(std::make_unique<PoseParams>(from_isometry(cams[c].cam_from_board.at(name))));
-        for (int i = 0; i < n_pts; ++i) {
+        for (std::size_t i = 0; i < v.ids.size(); ++i) {
           auto* cost = new ceres::AutoDiffCostFunction<RigidBoardResidual, 2, 9, 6>(
-              new RigidBoardResidual(v->centres[static_cast<std::size_t>(i)], obj[static_cast<std::size_t>(i)],
-                                     options.pixel_sigma_px));
+              new RigidBoardResidual(v.px[i], obj[static_cast<std::size_t>(v.ids[i])], options.pixel_sigma_px));
           ceres::LossFunction* loss =
               options.huber_px > 0 ? new ceres::HuberLoss(options.huber_px / options.pixel_sigma_px) : nullptr;
           problem.AddResidualBlock(cost, loss, cams[c].intr, board_poses.back()->v);
@@ -588,23 +802,16 @@ CalibrationResult calibrate_rig(const std::vector<CameraDetections>& detections,
     std::vector<double> sum(cams.size(), 0.0);
     std::vector<int> count(cams.size(), 0);
     double total = 0;
-    int total_n = 0;
-    for (const auto& name : ba_views) {
-      for (std::size_t c : view_cams[name]) {
-        const auto& v = *cams[c].views.at(name);
-        for (int i = 0; i < n_pts; ++i) {
-          double uv[2];
-          project_point(cams[c].intr, poses[c].v, points[name][static_cast<std::size_t>(i)].data(), uv);
-          const double e2 = (Eigen::Vector2d(uv[0], uv[1]) - v.centres[static_cast<std::size_t>(i)]).squaredNorm();
-          sum[c] += e2;
-          ++count[c];
-          total += e2;
-          ++total_n;
-        }
-      }
+    for (const auto& o : observations) {
+      double uv[2];
+      project_point(cams[o.cam].intr, poses[o.cam].v, o.point, uv);
+      const double e2 = (Eigen::Vector2d(uv[0], uv[1]) - o.px).squaredNorm();
+      sum[o.cam] += e2;
+      ++count[o.cam];
+      total += e2;
     }
     for (std::size_t c = 0; c < cams.size(); ++c) (*per_cam)[c] = count[c] ? std::sqrt(sum[c] / count[c]) : 0.0;
-    *overall = total_n ? std::sqrt(total / total_n) : 0.0;
+    *overall = observations.empty() ? 0.0 : std::sqrt(total / static_cast<double>(observations.size()));
   };
   std::vector<double> rms_before(cams.size()), rms_after(cams.size());
   camera_rms(&rms_before, &result.initial_rms_px);
@@ -635,11 +842,23 @@ CalibrationResult calibrate_rig(const std::vector<CameraDetections>& detections,
     result.cameras[c].views_in_adjustment = n;
   }
   {
+    std::vector<const double*> intr;
+    std::vector<Eigen::Isometry3d> poses1;
+    for (std::size_t c = 0; c < cams.size(); ++c) {
+      intr.push_back(cams[c].intr);
+      poses1.push_back(to_isometry(poses[c]));
+    }
+    epipolar(intr, poses1, true);
+  }
+  {
     double sum = 0;
     int n = 0;
     for (const auto& name : ba_views) {
+      const auto& pts = points[name];
       for (const auto& nb : neighbours) {
-        const double d = (points[name][static_cast<std::size_t>(nb.a)] - points[name][static_cast<std::size_t>(nb.b)]).norm();
+        const auto ia = pts.find(nb.a), ib = pts.find(nb.b);
+        if (ia == pts.end() || ib == pts.end()) continue;
+        const double d = (ia->second - ib->second).norm();
         sum += (d - nb.distance_m) * (d - nb.distance_m);
         ++n;
       }
@@ -675,9 +894,9 @@ CalibrationResult calibrate_rig(const std::vector<CameraDetections>& detections,
   for (const auto& kb : known_boards) {
     const auto pit = points.find(kb.view);
     if (pit != points.end()) {
-      for (int i = 0; i < n_pts; ++i) {
-        src.push_back(pit->second[static_cast<std::size_t>(i)]);
-        dst.push_back(kb.table_from_board * obj[static_cast<std::size_t>(i)]);
+      for (const auto& [id, x] : pit->second) {
+        src.push_back(x);
+        dst.push_back(kb.table_from_board * obj[static_cast<std::size_t>(id)]);
       }
       continue;
     }
@@ -690,11 +909,11 @@ CalibrationResult calibrate_rig(const std::vector<CameraDetections>& detections,
       const cv::Mat kmat = (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
       const cv::Mat dvec = (cv::Mat_<double>(1, 5) << k.k1(), k.k2(), k.p1(), k.p2(), k.k3());
       cv::Mat rvec, tvec;
-      if (!cv::solvePnP(obj_cv, to_cv(vit->second->centres), kmat, dvec, rvec, tvec)) continue;
+      if (!cv::solvePnP(obj_cv_of(vit->second), to_cv(vit->second.px), kmat, dvec, rvec, tvec)) continue;
       const Eigen::Isometry3d m_from_board = master_rig.cameras[c].table_from_camera * from_cv(rvec, tvec);
-      for (int i = 0; i < n_pts; ++i) {
-        src.push_back(m_from_board * obj[static_cast<std::size_t>(i)]);
-        dst.push_back(kb.table_from_board * obj[static_cast<std::size_t>(i)]);
+      for (int id : vit->second.ids) {
+        src.push_back(m_from_board * obj[static_cast<std::size_t>(id)]);
+        dst.push_back(kb.table_from_board * obj[static_cast<std::size_t>(id)]);
       }
       used = true;
     }

@@ -11,6 +11,7 @@
 
 #include "topspin/vision/calibration.h"
 #include "topspin/vision/calibration_synthetic.h"
+#include "topspin/vision/calibration_target.h"
 
 namespace topspin::vision {
 namespace {
@@ -98,10 +99,20 @@ std::string calibrate_usage() {
   return "usage: topspin calibrate --images DIR --output RIG.yaml [options]\n"
          "  --images DIR          one folder per camera (DIR/<camera_id>/<view>.png|jpg|bmp|tif);\n"
          "                        the same view name in every folder = the same board pose\n"
+         "  --cameras ID,ID,...   instead: every camera's images lie in DIR itself, named\n"
+         "                        <camera_id><view>.<ext> (left01.jpg, right01.jpg)\n"
          "  --output FILE         calibration YAML to write (docs/calibration-format.md)\n"
          "  --master ID           reference camera of the adjustment (default: first id)\n"
-         "  --grid COLSxROWS      asymmetric circle grid (default 4x11)\n"
-         "  --spacing M           grid row pitch in metres (default 0.06)\n"
+         "  --board SPEC          the calibration board (default circles:4x11:0.06):\n"
+         "                          circles:COLSxROWS:SPACING_M     asymmetric circle grid\n"
+         "                          chessboard:COLSxROWS:SQUARE_M   inner corners, e.g. 9x6:0.025\n"
+         "                          charuco:COLSxROWS:SQUARE_M:MARKER_M:DICT   squares, e.g.\n"
+         "                            charuco:8x6:0.03:0.022:DICT_4X4_50 (partial views count)\n"
+         "  --grid COLSxROWS      circle grid size (same as --board circles:COLSxROWS:...)\n"
+         "  --spacing M           circle grid row pitch in metres (default 0.06)\n"
+         "  --max-edge-width PX   reject chessboard views with edges wider than PX (blur; default 6,\n"
+         "                        0 = no check)\n"
+         "  --min-points N        fewest board points in a partial (ChArUco) view (default 8)\n"
          "  --table-points FILE   known points, CSV point,x,y,z,camera,u,v (table frame, m; px)\n"
          "  --board-pose VIEW:x,y,z,rx,ry,rz   the board of VIEW lay at this pose in the table\n"
          "                        frame (m, angle-axis rad); repeatable\n"
@@ -118,6 +129,9 @@ int run_calibrate_command(const std::vector<std::string>& args, std::ostream& ou
   std::string images, output, table_points, board_poses_file, template_file, truth_file;
   std::vector<KnownBoardPose> boards;
   CalibrationOptions opt;
+  ImageLayout layout;
+  BoardDetectOptions detect;
+  bool board_given = false, grid_given = false;
   try {
     for (std::size_t i = 0; i < args.size(); ++i) {
       const std::string& a = args[i];
@@ -134,7 +148,35 @@ int run_calibrate_command(const std::vector<std::string>& args, std::ostream& ou
         output = value();
       } else if (a == "--master") {
         opt.master_camera = value();
+      } else if (a == "--board") {
+        const std::string& spec = value();
+        try {
+          opt.board = parse_board_spec(spec);
+        } catch (const std::invalid_argument& e) {
+          throw UsageError(std::string("--board: ") + e.what());
+        }
+        board_given = true;
+      } else if (a == "--cameras") {
+        const std::string& list = value();
+        std::size_t start = 0;
+        while (true) {
+          const std::size_t comma = list.find(',', start);
+          const std::string id = list.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+          if (id.empty()) throw UsageError("--cameras: empty camera id in '" + list + "'");
+          layout.camera_prefixes.push_back(id);
+          if (comma == std::string::npos) break;
+          start = comma + 1;
+        }
+      } else if (a == "--max-edge-width") {
+        detect.max_edge_width_px = parse_double(value(), a);
+        if (!(detect.max_edge_width_px >= 0)) throw UsageError("--max-edge-width: must be >= 0");
+      } else if (a == "--min-points") {
+        const double n = parse_double(value(), a);
+        if (!(n >= 4 && n <= 10000) || n != std::floor(n)) throw UsageError("--min-points: expected an integer >= 4");
+        detect.min_charuco_corners = static_cast<int>(n);
+        opt.min_points_per_view = static_cast<int>(n);
       } else if (a == "--grid") {
+        grid_given = true;
         const std::string& g = value();
         const std::size_t x = g.find('x');
         int cols = 0, rows = 0;
@@ -142,13 +184,15 @@ int run_calibrate_command(const std::vector<std::string>& args, std::ostream& ou
                         std::from_chars(g.data(), g.data() + x, cols).ptr == g.data() + x &&
                         std::from_chars(g.data() + x + 1, g.data() + g.size(), rows).ptr == g.data() + g.size();
         if (!ok || cols < 2 || rows < 2) throw UsageError("--grid: expected COLSxROWS such as 4x11, got '" + g + "'");
-        opt.grid.cols = cols;
-        opt.grid.rows = rows;
+        opt.board.circles.cols = cols;
+        opt.board.circles.rows = rows;
       } else if (a == "--spacing") {
-        opt.grid.spacing_m = parse_double(value(), a);
-        if (!(opt.grid.spacing_m > 0)) throw UsageError("--spacing: must be > 0");
-        opt.grid.circle_diameter_m = 0.75 * opt.grid.spacing_m;  // rendering only; keeps validate() happy
-        opt.grid.margin_m = std::max(opt.grid.margin_m, opt.grid.circle_diameter_m);
+        grid_given = true;
+        auto& grid = opt.board.circles;
+        grid.spacing_m = parse_double(value(), a);
+        if (!(grid.spacing_m > 0)) throw UsageError("--spacing: must be > 0");
+        grid.circle_diameter_m = 0.75 * grid.spacing_m;  // rendering only; keeps validate() happy
+        grid.margin_m = std::max(grid.margin_m, grid.circle_diameter_m);
       } else if (a == "--table-points") {
         table_points = value();
       } else if (a == "--board-pose") {
@@ -175,6 +219,10 @@ int run_calibrate_command(const std::vector<std::string>& args, std::ostream& ou
     }
     if (images.empty()) throw UsageError("--images is required");
     if (output.empty()) throw UsageError("--output is required");
+    if (board_given && grid_given && opt.board.type != BoardType::circles) {
+      throw UsageError("--grid and --spacing describe the circle grid; this --board is a " +
+                       std::string(to_string(opt.board.type)));
+    }
   } catch (const UsageError& e) {
     err << "topspin calibrate: " << e.what() << "\n" << calibrate_usage();
     return 2;
@@ -191,7 +239,7 @@ int run_calibrate_command(const std::vector<std::string>& args, std::ostream& ou
     std::optional<domain::CameraRig> truth;
     if (!truth_file.empty()) truth = domain::load_camera_rig(truth_file);
 
-    const FolderDetections det = detect_in_image_folders(images, opt.grid);
+    const FolderDetections det = detect_in_image_folders(images, opt.board, layout, detect);
     for (const auto& s : det.skips) err << "skip: camera " << s.camera << ", image " << s.image << ": " << s.reason << "\n";
     const CalibrationResult r = calibrate_rig(det.cameras, opt, points, boards);
     for (const auto& s : r.skips) {
@@ -201,15 +249,21 @@ int run_calibrate_command(const std::vector<std::string>& args, std::ostream& ou
       err << "topspin calibrate: calibration failed: " << r.message << "\n";
       return 1;
     }
-    out << "camera    views  in BA  intrinsic px  stereo px (ref)    BA px before  after\n";
+    out << "board: " << opt.board.to_spec_string() << "\n";
+    out << "camera    views partial  in BA  intrinsic px  stereo px (ref)    BA px before  after  epipolar px"
+           " stereo  after\n";
     for (const auto& c : r.cameras) {
-      out << std::left << std::setw(10) << c.id << std::right << std::setw(5) << c.views_detected << std::setw(7)
-          << c.views_in_adjustment << std::setw(14) << fixed(c.intrinsic_rms_px, 3) << std::setw(11)
-          << fixed(c.stereo_rms_px, 3) << " (" << std::setw(5) << (c.stereo_reference.empty() ? "-" : c.stereo_reference)
-          << ")" << std::setw(13) << fixed(c.initial_rms_px, 3) << std::setw(7) << fixed(c.final_rms_px, 3) << "\n";
+      out << std::left << std::setw(10) << c.id << std::right << std::setw(5) << c.views_detected << std::setw(8)
+          << c.views_partial << std::setw(7) << c.views_in_adjustment << std::setw(14) << fixed(c.intrinsic_rms_px, 3)
+          << std::setw(11) << fixed(c.stereo_rms_px, 3) << " (" << std::setw(5)
+          << (c.stereo_reference.empty() ? "-" : c.stereo_reference) << ")" << std::setw(13)
+          << fixed(c.initial_rms_px, 3) << std::setw(7) << fixed(c.final_rms_px, 3) << std::setw(19)
+          << fixed(c.stereo_epipolar_px, 3) << std::setw(7) << fixed(c.final_epipolar_px, 3) << "\n";
     }
     out << "bundle adjustment: " << r.adjustment_views << " shared views, " << r.iterations << " iterations, RMS "
         << fixed(r.initial_rms_px, 3) << " px -> " << fixed(r.final_rms_px, 3) << " px\n";
+    out << "average epipolar error: " << fixed(r.stereo_epipolar_px, 3) << " px after the stereo initialisation, "
+        << fixed(r.final_epipolar_px, 3) << " px after the bundle adjustment\n";
     out << "neighbour distance error (eq. 19): RMS " << fixed(r.distance_rms_mm, 3) << " mm\n";
     if (r.table_frame) {
       out << "table frame: " << r.table_fit_points << " reference points, fit RMS " << fixed(r.table_fit_rms_mm, 2) << " mm\n";
@@ -219,7 +273,8 @@ int run_calibrate_command(const std::vector<std::string>& args, std::ostream& ou
     std::ostringstream block;
     block << "calibration:\n  tool: topspin calibrate\n  master_camera: " << r.master_camera
           << "\n  table_frame: " << (r.table_frame ? "true" : "false") << "\n  shared_views: " << r.adjustment_views
-          << "\n  rms_reprojection_px: " << fixed(r.final_rms_px, 4) << "\n  neighbour_distance_rms_mm: "
+          << "\n  board: \"" << opt.board.to_spec_string() << "\"\n  rms_reprojection_px: " << fixed(r.final_rms_px, 4)
+          << "\n  epipolar_error_px: " << fixed(r.final_epipolar_px, 4) << "\n  neighbour_distance_rms_mm: "
           << fixed(r.distance_rms_mm, 4) << "\n  table_fit_rms_mm: " << fixed(r.table_fit_rms_mm, 3) << "\n";
     if (truth) {
       const RigComparison cmp = compare_rigs(r.rig, *truth, 500, 1);

@@ -6,11 +6,14 @@
 //
 // DIR holds one folder per camera, named by camera id, with one image per board pose; images of
 // the same pose carry the same file name in every folder (DIR/cam0/pose_07.png,
-// DIR/cam1/pose_07.png, ...). Options: see calibrate_usage(). Prints the report (per-camera
-// views, intrinsic / stereo / bundle-adjustment reprojection RMS in px, neighbour-distance and
-// table-fit errors in mm, and with --truth the errors against a known rig) to `out`; every
-// skipped image ("skip: camera cam1, image pose_03.png: circle grid not found") and every error
-// to `err`. Writes the calibration YAML (docs/calibration-format.md) with a `calibration:`
+// DIR/cam1/pose_07.png, ...). With --cameras left,right the images lie in DIR itself, named
+// <camera_id><view> (left01.jpg, right01.jpg). --board picks the board (calibration_target.h:
+// circles, chessboard, charuco). Options: see calibrate_usage(). Prints the report (per-camera
+// views and partial views, intrinsic / stereo / bundle-adjustment reprojection RMS in px, the
+// average epipolar error, neighbour-distance and table-fit errors in mm, and with --truth the
+// errors against a known rig) to `out`; every skipped image ("skip: camera cam1, image
+// pose_03.png: chessboard not found", "... blurred: ...", "... too few ChArUco corners: ...")
+// and every error to `err`. Writes the calibration YAML (docs/calibration-format.md) with a `calibration:`
 // block holding the report's numbers.
 // Exit codes: 0 calibrated and written, 1 calibration failed or file error, 2 usage error.
 #pragma once
