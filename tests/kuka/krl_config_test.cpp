@@ -113,6 +113,17 @@ TEST(KrlConfig, ConfigParsersReportBrokenFiles) {
   EXPECT_EQ(opt.correction_tag, "RKorr");
   EXPECT_EQ(opt.correction_space, CorrectionSpace::kCartesian);
   EXPECT_EQ(opt.required_rob_elements, static_cast<unsigned>(kRobASPos | kRobIpoc));
+  // A config that sends AIPos but no ASPos is usable (the client starts from AIPos); one with
+  // neither is not.
+  RsiEthernetConfig no_aspos = cfg;
+  no_aspos.send_tags = {"DEF_AIPos", "DEF_Delay"};
+  RsiProtocolOptions opt2;
+  ASSERT_TRUE(protocol_options_from(no_aspos, CorrectionMode::kRelative, opt2).ok);
+  EXPECT_EQ(opt2.required_rob_elements, static_cast<unsigned>(kRobAIPos | kRobDelay | kRobIpoc));
+  no_aspos.send_tags = {"DEF_Delay"};
+  r = protocol_options_from(no_aspos, CorrectionMode::kRelative, opt2);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("DEF_ASPos or DEF_AIPos"), std::string::npos) << r.message;
   cfg.receive.pop_back();
   r = protocol_options_from(cfg, CorrectionMode::kRelative, opt);
   EXPECT_FALSE(r.ok);

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
+#include <functional>
+#include <optional>
 #include <random>
 #include <string>
 
@@ -161,6 +164,149 @@ TEST(RsiClient, AfterAHeldCorrectionTheNextCommandStartsFromWhatWasApplied) {
     EXPECT_LE(std::abs(a), a_limit * 1.001) << "cycle " << k;
   }
   client.stop();
+}
+
+// A controller whose <ASPos> is frozen at the start pose, absent, rounded or lagging: the client
+// drives it through `aspos(applied)` (what <ASPos> says given the commands applied so far, the
+// current one last; nullopt: no <ASPos>) and
+// streams A2 accelerating at 80 % of its limit for 40 cycles. Returns the A2 commands applied.
+struct AsposRun {
+  std::vector<double> a2;  // deg, per cycle
+  RsiClientStats stats;
+  std::vector<RsiEvent> events;
+  RsiCycleState last;
+};
+AsposRun run_with_aspos(const std::function<std::optional<Wire6>(const std::vector<Wire6>&)>& aspos) {
+  RsiClient client(loopback_client_options());
+  client.start();
+  FakeController ctl(client.local_port());
+  auto send = [&](std::uint64_t ipoc, const Wire6& aipos, const std::optional<Wire6>& sp) {
+    RsiRobotState s;
+    s.aipos = aipos;
+    if (sp) s.aspos = *sp;
+    s.rist = s.rsol = {445, 0, 890, 0, 90, 0};
+    s.ipoc = ipoc;
+    s.present = kRobAll & ~(sp ? 0u : static_cast<unsigned>(kRobASPos));
+    std::array<char, 2048> buf;
+    std::size_t n = 0;
+    EXPECT_TRUE(RsiCodec(RsiProtocolOptions{}).encode_rob(s, buf, n).ok());
+    ctl.send_raw(std::string_view(buf.data(), n));
+  };
+  std::vector<Wire6> applied_history{kStart};
+  send(100, kStart, aspos(applied_history));
+  EXPECT_TRUE(ctl.reply());
+  EXPECT_TRUE(wait_until([&] { return client.state().valid; }, 1.0));
+  const JointVector start = wire_to_joints(kStart, AxisConvention{});
+  const double T = 0.004, a_limit = topspin::domain::kr6r900sixx_joint_limits().acceleration_max[1];
+  SetpointSegment seg;
+  seg.first_ipoc = 104;
+  for (int i = 0; i < 40; ++i) {
+    JointVector q = start;
+    q[1] += 0.5 * 0.8 * a_limit * (i + 1) * (i + 1) * T * T;
+    seg.points.push_back(q);
+  }
+  EXPECT_TRUE(client.submit_segment(seg).accepted);
+  AsposRun out;
+  Wire6 applied = kStart;
+  for (int i = 0; i < 40; ++i) {
+    send(104 + 4 * static_cast<std::uint64_t>(i), applied, aspos(applied_history));
+    out.a2.push_back(applied[1]);
+    auto r = ctl.reply();
+    EXPECT_TRUE(r);
+    if (!r) break;
+    for (std::size_t k = 0; k < 6; ++k) applied[k] = kStart[k] + r->values[k];
+    applied_history.push_back(applied);
+  }
+  EXPECT_TRUE(wait_until([&] { return client.state().cycle >= 41; }, 1.0));
+  out.stats = client.stats();
+  out.events = client.drain_events();
+  out.last = client.state();
+  client.stop();
+  return out;
+}
+
+std::string events_text(const std::vector<RsiEvent>& events) {
+  std::string s;
+  for (const RsiEvent& e : events) s += std::string(to_string(e.kind)) + ": " + e.message + "\n";
+  return s;
+}
+
+int count_kind(const std::vector<RsiEvent>& events, RsiEventKind kind) {
+  int n = 0;
+  for (const RsiEvent& e : events) n += e.kind == kind;
+  return n;
+}
+
+// The whole segment is sent as planned: no refusal, no hold, no re-basing.
+void expect_streamed_as_planned(const AsposRun& r) {
+  const double T = 0.004, a_limit = topspin::domain::kr6r900sixx_joint_limits().acceleration_max[1];
+  ASSERT_EQ(r.a2.size(), 40u);
+  for (std::size_t i = 1; i < r.a2.size(); ++i) {
+    const double expected = kStart[1] + 0.5 * 0.8 * a_limit * static_cast<double>(i * i) * T * T * kDegPerRad;
+    EXPECT_NEAR(r.a2[i], expected, 2e-6) << "cycle " << i;
+  }
+  EXPECT_EQ(r.stats.refused_setpoints, 0u) << events_text(r.events);
+  EXPECT_EQ(r.stats.rebased_cycles, 0u) << events_text(r.events);
+  EXPECT_EQ(r.stats.held_cycles, 1u) << events_text(r.events);  // the first datagram (no segment yet)
+  EXPECT_EQ(r.stats.malformed_datagrams, 0u) << events_text(r.events);
+}
+
+// A controller that echoes the start pose in <ASPos> and applies the corrections to AIPos only:
+// before, every cycle looked like a held correction, the checks were re-based on the start pose
+// and the stream was refused. Now it is detected within a few cycles, said once, and ignored.
+TEST(RsiClient, FrozenAsposIsDetectedOnceAndTheStreamIsSentAsPlanned) {
+  const AsposRun r = run_with_aspos([](const std::vector<Wire6>&) { return std::optional<Wire6>(kStart); });
+  expect_streamed_as_planned(r);
+  EXPECT_EQ(r.stats.aspos_tracking, AsposTracking::kNotTracking);
+  EXPECT_EQ(count_kind(r.events, RsiEventKind::kAsposTracking), 1) << events_text(r.events);
+  EXPECT_EQ(r.last.aspos_tracking, AsposTracking::kNotTracking);
+  // The published setpoint is the command sent, not the frozen <ASPos>.
+  EXPECT_LT((r.last.commanded - r.last.sent).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_GT((r.last.commanded - r.last.aspos).cwiseAbs().maxCoeff(), 0.01);
+  // Within a few moving cycles: the mismatch is counted only until the verdict.
+  EXPECT_LE(r.stats.aspos_mismatch_cycles, 3u);
+}
+
+// No <ASPos> at all (an Ethernet config without DEF_ASPos): not an error; the session starts from
+// AIPos and the client guards on its own commands.
+TEST(RsiClient, AbsentAsposIsNotAnErrorAndTheSessionStartsFromAipos) {
+  const AsposRun r = run_with_aspos([](const std::vector<Wire6>&) { return std::optional<Wire6>(); });
+  expect_streamed_as_planned(r);
+  EXPECT_EQ(r.stats.aspos_tracking, AsposTracking::kNotTracking);
+  EXPECT_EQ(count_kind(r.events, RsiEventKind::kAsposTracking), 1) << events_text(r.events);
+  EXPECT_FALSE(r.last.aspos_present);
+  EXPECT_LT((r.last.start - wire_to_joints(kStart, AxisConvention{})).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+// <ASPos> rounded to 2 decimals, and <ASPos> two cycles behind: both track the corrections.
+TEST(RsiClient, RoundedOrLaggingAsposStillCountsAsTracking) {
+  const AsposRun rounded = run_with_aspos([](const std::vector<Wire6>& h) {
+    Wire6 w = h.back();
+    for (double& v : w) v = std::round(v * 100) / 100;
+    return std::optional<Wire6>(w);
+  });
+  expect_streamed_as_planned(rounded);
+  EXPECT_EQ(rounded.stats.aspos_tracking, AsposTracking::kTracking) << events_text(rounded.events);
+  EXPECT_EQ(rounded.stats.aspos_lag_cycles, 0);
+  EXPECT_GT(rounded.stats.aspos_residual_max_deg, 1e-4);
+  EXPECT_LE(rounded.stats.aspos_residual_max_deg, 0.005 + 1e-9);
+
+  const AsposRun lagging = run_with_aspos([](const std::vector<Wire6>& h) {
+    return std::optional<Wire6>(h[h.size() < 3 ? 0 : h.size() - 3]);
+  });
+  expect_streamed_as_planned(lagging);
+  EXPECT_EQ(lagging.stats.aspos_tracking, AsposTracking::kTracking) << events_text(lagging.events);
+  EXPECT_EQ(lagging.stats.aspos_lag_cycles, 2);
+  EXPECT_EQ(count_kind(lagging.events, RsiEventKind::kAsposTracking), 1);
+}
+
+TEST(RsiClient, AsposOptionsAreValidated) {
+  RsiClientOptions o = loopback_client_options();
+  o.aspos_tolerance_deg = 0;
+  EXPECT_THROW(RsiClient{o}, std::invalid_argument);
+  o = loopback_client_options();
+  o.aspos_max_lag_cycles = 15;
+  EXPECT_THROW(RsiClient{o}, std::invalid_argument);
 }
 
 TEST(RsiClient, HostileDatagramsAreRefusedCountedAndNeverAnswered) {

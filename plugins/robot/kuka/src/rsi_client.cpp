@@ -7,6 +7,7 @@
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 #include "cartesian_correction.h"
@@ -24,9 +25,11 @@ struct RawSegment {
 struct RawState {
   bool valid = false;
   bool holding = false;
+  bool aspos_present = false;
+  int aspos_tracking = 0;
   std::uint64_t session = 0, ipoc = 0, first_ipoc = 0, cycle = 0;
   std::int64_t arrival_ns = 0, delay = 0;
-  double actual[6], commanded[6], start[6], sent[6], sent_velocity[6], sent_acceleration[6];
+  double actual[6], commanded[6], aspos[6], start[6], sent[6], sent_velocity[6], sent_acceleration[6];
   double rist[6], rsol[6];
 };
 
@@ -67,14 +70,38 @@ const char* to_string(RsiEventKind kind) {
     case RsiEventKind::kEncodeFailed: return "encode failed";
     case RsiEventKind::kSchedulingStall: return "scheduling stall";
     case RsiEventKind::kCommandNotApplied: return "command not applied";
+    case RsiEventKind::kAsposTracking: return "ASPos tracking";
   }
   return "unknown";
 }
 
+const char* to_string(AsposTracking t) {
+  switch (t) {
+    case AsposTracking::kUndecided: return "undecided";
+    case AsposTracking::kTracking: return "tracking";
+    case AsposTracking::kNotTracking: return "not tracking";
+  }
+  return "unknown";
+}
+
+namespace {
+// <ASPos> is optional for the client whatever the Ethernet config says: a controller that does
+// not send it is guarded on the client's own command history (the session starts from AIPos).
+RsiProtocolOptions client_protocol(RsiProtocolOptions p) {
+  p.required_rob_elements &= ~static_cast<unsigned>(kRobASPos);
+  return p;
+}
+// Cycles of agreement (while the commands move) that confirm a tracking <ASPos>, and consecutive
+// cycles of disagreement that rule it out.
+constexpr int kAsposConfirmCycles = 5;
+constexpr int kAsposRejectCycles = 3;
+constexpr int kCommandHistory = 16;  // > aspos_max_lag_cycles + 1 (validated)
+}  // namespace
+
 struct RsiClient::Impl {
   explicit Impl(const RsiClientOptions& o)
       : options(o),
-        codec(o.protocol),
+        codec(client_protocol(o.protocol)),
         hist(static_cast<std::int64_t>(o.reply_budget_s * 1e9)),
         processing_hist(static_cast<std::int64_t>(o.reply_budget_s * 1e9)),
         guard(make_guard_options(o, codec)),
@@ -124,6 +151,14 @@ struct RsiClient::Impl {
   Wire6 start_axis{};           // start pose in wire units (deg), as received
   Wire6 start_cart{};           // start pose for Cartesian corrections (mm, deg)
   Wire6 last_wire{};            // last sent command in wire units (relative mode)
+  // The <ASPos> check: the commands sent (effective, rad), newest at history_head - 1.
+  std::array<JointVector, kCommandHistory> history{};
+  std::size_t history_count = 0, history_head = 0;
+  AsposTracking tracking = AsposTracking::kUndecided;
+  int aspos_agree = 0, aspos_disagree_run = 0;
+  std::array<int, kCommandHistory> lag_votes{};
+  int tracking_lag = -1;
+  double residual_max_rad = 0;
   std::array<char, 8192> rx{};
   std::array<char, 1024> tx{};
 
@@ -143,8 +178,10 @@ struct RsiClient::Impl {
 
   // Counters.
   std::atomic<std::uint64_t> cycles{0}, missed{0}, refused_segments{0}, refused_commands{0}, held{0},
-      malformed{0}, rebased{0}, unknown_sender{0}, ipoc_bad{0}, ipoc_gaps{0}, send_failures{0}, sessions{0}, dropped{0}, host_stalls{0};
+      malformed{0}, rebased{0}, aspos_mismatch{0}, unknown_sender{0}, ipoc_bad{0}, ipoc_gaps{0}, send_failures{0}, sessions{0}, dropped{0}, host_stalls{0};
   std::atomic<std::int64_t> max_wakeup_ns{0};
+  std::atomic<int> tracking_pub{0}, tracking_lag_pub{-1};
+  std::atomic<double> residual_max_pub{0};
   // Datagrams taken off the socket, and those whose handling (reply, state) is complete.
   std::atomic<std::uint64_t> received{0}, handled{0};
 
@@ -153,7 +190,76 @@ struct RsiClient::Impl {
   void run();
   void handle(std::size_t size, const net::SocketAddress& from, std::int64_t arrival, std::int64_t wake);
   void publish(const RsiRobotState& s, std::int64_t arrival);
+  // The command sent k cycles ago (0: the last); k < history_count.
+  const JointVector& history_at(std::size_t k) const {
+    return history[(history_head + kCommandHistory - 1 - k) % kCommandHistory];
+  }
+  void remember(const JointVector& q) {
+    history[history_head] = q;
+    history_head = (history_head + 1) % kCommandHistory;
+    history_count = std::min<std::size_t>(history_count + 1, kCommandHistory);
+  }
+  void set_tracking(AsposTracking t, std::uint64_t ipoc, const char* why);
+  // Compares this datagram's <ASPos> with the commands sent; decides AsposTracking.
+  void check_aspos(const RsiRobotState& s);
 };
+
+void RsiClient::Impl::set_tracking(AsposTracking t, std::uint64_t ipoc, const char* why) {
+  if (tracking == t) return;
+  tracking = t;
+  tracking_pub.store(static_cast<int>(t), std::memory_order_relaxed);
+  tracking_lag_pub.store(t == AsposTracking::kTracking ? tracking_lag : -1, std::memory_order_relaxed);
+  if (t == AsposTracking::kTracking) {
+    event(RsiEventKind::kAsposTracking, ipoc, "<ASPos> tracks the corrections (lag %d cycle%s, largest difference %.6f deg)",
+          tracking_lag, tracking_lag == 1 ? "" : "s", residual_max_rad * kDegPerRad);
+  } else {
+    event(RsiEventKind::kAsposTracking, ipoc, "<ASPos> does not track the corrections (%s): guarding on the commands sent and <AIPos>",
+          why);
+  }
+}
+
+void RsiClient::Impl::check_aspos(const RsiRobotState& s) {
+  if (tracking == AsposTracking::kNotTracking) return;  // for the rest of the session
+  if (!(s.present & kRobASPos)) {
+    set_tracking(AsposTracking::kNotTracking, s.ipoc, "the controller sends no <ASPos>");
+    return;
+  }
+  if (history_count == 0) return;
+  const JointVector a = wire_to_joints(s.aspos, options.axis_convention);
+  const double tol = options.aspos_tolerance_deg * kRadPerDeg;
+  const std::size_t lags = std::min<std::size_t>(history_count, static_cast<std::size_t>(options.aspos_max_lag_cycles) + 1);
+  std::size_t best = 0;
+  double dmin = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < lags && a.allFinite(); ++k) {
+    const double d = (a - history_at(k)).cwiseAbs().maxCoeff();
+    if (d < dmin) {
+      dmin = d;
+      best = k;
+    }
+  }
+  if (!(dmin <= tol)) {
+    aspos_mismatch.fetch_add(1, std::memory_order_relaxed);
+    if (++aspos_disagree_run >= kAsposRejectCycles) {
+      char why[160];
+      std::snprintf(why, sizeof why, "%d cycles %.4f deg or more from each of the last %zu commands", aspos_disagree_run,
+                    dmin * kDegPerRad, lags);
+      set_tracking(AsposTracking::kNotTracking, s.ipoc, a.allFinite() ? why : "not finite");
+    }
+    return;
+  }
+  aspos_disagree_run = 0;
+  // Agreement says something only when the matched command differs from the one before it by
+  // more than twice the tolerance: a value that stands still cannot match such a command.
+  if (best + 1 >= history_count) return;
+  if ((history_at(best) - history_at(best + 1)).cwiseAbs().maxCoeff() <= 2 * tol) return;
+  ++lag_votes[best];
+  residual_max_rad = std::max(residual_max_rad, dmin);
+  residual_max_pub.store(residual_max_rad * kDegPerRad, std::memory_order_relaxed);
+  if (tracking == AsposTracking::kUndecided && ++aspos_agree >= kAsposConfirmCycles) {
+    tracking_lag = static_cast<int>(std::max_element(lag_votes.begin(), lag_votes.end()) - lag_votes.begin());
+    set_tracking(AsposTracking::kTracking, s.ipoc, "");
+  }
+}
 
 void RsiClient::Impl::event(RsiEventKind kind, std::uint64_t ipoc, const char* fmt, ...) {
   const std::size_t head = ring_head.load(std::memory_order_relaxed);
@@ -242,11 +348,14 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
 
   const std::int64_t session_timeout_ns = static_cast<std::int64_t>(options.session_timeout_s * 1e9);
   if (!session_active || arrival - last_rx_ns > session_timeout_ns) {
-    if (!(s.present & kRobASPos)) {
+    if (!(s.present & (kRobASPos | kRobAIPos))) {
       malformed.fetch_add(1, std::memory_order_relaxed);
-      event(RsiEventKind::kMalformedDatagram, s.ipoc, "cannot start a session without <ASPos>");
+      event(RsiEventKind::kMalformedDatagram, s.ipoc, "cannot start a session without <ASPos> or <AIPos>");
       return;
     }
+    // Without <ASPos> the start pose is the measured one: the robot stands when RSI starts, so
+    // the two differ by the drives' standstill error only.
+    const Wire6 start_wire = (s.present & kRobASPos) ? s.aspos : s.aipos;
     session_active = true;
     ++session;
     sessions.fetch_add(1, std::memory_order_relaxed);
@@ -255,15 +364,25 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
     last_delay = s.delay;
     peer = from;
     peer_locked = true;
-    start = wire_to_joints(s.aspos, options.axis_convention);
-    start_axis = s.aspos;
+    start = wire_to_joints(start_wire, options.axis_convention);
+    start_axis = start_wire;
     start_cart = s.rsol;
     guard.reset(start);
-    last_wire = options.protocol.correction_space == CorrectionSpace::kAxis ? s.aspos : s.rsol;
+    last_wire = options.protocol.correction_space == CorrectionSpace::kAxis ? start_wire : s.rsol;
     holding = false;
     refused_in_hold = 0;
-    event(RsiEventKind::kSessionStarted, s.ipoc, "session %llu with %s, start pose A1..A6 = %.4f %.4f %.4f %.4f %.4f %.4f deg",
-          static_cast<unsigned long long>(session), from.to_string().c_str(), s.aspos[0], s.aspos[1], s.aspos[2], s.aspos[3], s.aspos[4], s.aspos[5]);
+    history_count = history_head = 0;
+    tracking = AsposTracking::kUndecided;
+    tracking_pub.store(0, std::memory_order_relaxed);
+    tracking_lag_pub.store(-1, std::memory_order_relaxed);
+    residual_max_pub.store(0, std::memory_order_relaxed);
+    aspos_agree = aspos_disagree_run = 0;
+    lag_votes.fill(0);
+    tracking_lag = -1;
+    residual_max_rad = 0;
+    event(RsiEventKind::kSessionStarted, s.ipoc, "session %llu with %s, start pose (%s) A1..A6 = %.4f %.4f %.4f %.4f %.4f %.4f deg",
+          static_cast<unsigned long long>(session), from.to_string().c_str(), (s.present & kRobASPos) ? "ASPos" : "AIPos",
+          start_wire[0], start_wire[1], start_wire[2], start_wire[3], start_wire[4], start_wire[5]);
   } else {
     if (s.ipoc <= last_ipoc) {
       ipoc_bad.fetch_add(1, std::memory_order_relaxed);
@@ -287,13 +406,17 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
   last_ipoc = s.ipoc;
   last_rx_ns = arrival;
 
+  if (cycle > 0) check_aspos(s);
+
   // What the controller applied. After a late (or lost) reply it held the previous correction
   // for a cycle (HOLDON): <ASPos> is then an older command than the one sent last, and the
   // dynamic checks of the next command (and the brake) must start from the controller's real
-  // history, or the next command would be an acceleration jump for the controller.
-  if ((s.present & kRobASPos) && cycle > 0) {
+  // history, or the next command would be an acceleration jump for the controller. Only an
+  // <ASPos> known to report the applied command without lag says that: a frozen one equals the
+  // previous command whenever the robot starts from the start pose.
+  if ((s.present & kRobASPos) && cycle > 0 && tracking == AsposTracking::kTracking && tracking_lag == 0) {
     const JointVector applied_now = wire_to_joints(s.aspos, options.axis_convention);
-    const double tol = 4 * guard.options().quantization_rad + 1e-6;
+    const double tol = 4 * guard.options().quantization_rad + 1e-6 + 2 * residual_max_rad;
     auto near = [&](const JointVector& q) { return (applied_now - q).cwiseAbs().maxCoeff() <= tol; };
     if (applied_now.allFinite() && !near(guard.sent(0)) && (near(guard.sent(1)) || near(guard.sent(2)))) {
       const bool one = near(guard.sent(1));
@@ -389,6 +512,7 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
   }
   holding = fallback;
   guard.commit(effective);
+  remember(effective);
   last_wire = applied;
 
   std::size_t n = 0;
@@ -423,6 +547,8 @@ void RsiClient::Impl::publish(const RsiRobotState& s, std::int64_t arrival) {
   RawState st;
   st.valid = true;
   st.holding = holding;
+  st.aspos_present = (s.present & kRobASPos) != 0;
+  st.aspos_tracking = static_cast<int>(tracking);
   st.session = session;
   st.ipoc = s.ipoc;
   st.first_ipoc = first_ipoc;
@@ -430,7 +556,9 @@ void RsiClient::Impl::publish(const RsiRobotState& s, std::int64_t arrival) {
   st.arrival_ns = arrival;
   st.delay = s.delay;
   to_raw(wire_to_joints(s.aipos, options.axis_convention), st.actual);
-  to_raw(wire_to_joints(s.aspos, options.axis_convention), st.commanded);
+  const JointVector aspos = st.aspos_present ? wire_to_joints(s.aspos, options.axis_convention) : JointVector::Zero();
+  to_raw(aspos, st.aspos);
+  to_raw(st.aspos_present && tracking == AsposTracking::kTracking ? aspos : guard.last(), st.commanded);
   to_raw(start, st.start);
   to_raw(guard.last(), st.sent);
   to_raw(guard.velocity(), st.sent_velocity);
@@ -448,6 +576,10 @@ RsiClient::RsiClient(RsiClientOptions options) : options_(std::move(options)) {
   if (options_.ipoc_increment == 0) throw std::invalid_argument("RsiClientOptions: ipoc_increment must be > 0");
   if (!(options_.session_timeout_s > 0)) throw std::invalid_argument("RsiClientOptions: session_timeout_s must be > 0");
   if (!(options_.reply_budget_s > 0)) throw std::invalid_argument("RsiClientOptions: reply_budget_s must be > 0");
+  if (!(options_.aspos_tolerance_deg > 0) || !std::isfinite(options_.aspos_tolerance_deg))
+    throw std::invalid_argument("RsiClientOptions: aspos_tolerance_deg must be > 0");
+  if (options_.aspos_max_lag_cycles < 0 || options_.aspos_max_lag_cycles > kCommandHistory - 2)
+    throw std::invalid_argument("RsiClientOptions: aspos_max_lag_cycles must be in [0, " + std::to_string(kCommandHistory - 2) + "]");
   if (options_.protocol.correction_space == CorrectionSpace::kCartesian && !options_.flange_in_base) {
     throw std::invalid_argument("RsiClientOptions: Cartesian corrections need flange_in_base (forward kinematics)");
   }
@@ -565,6 +697,9 @@ RsiCycleState RsiClient::state() const {
   s.delay = raw.delay;
   s.actual = from_raw(raw.actual);
   s.commanded = from_raw(raw.commanded);
+  s.aspos = from_raw(raw.aspos);
+  s.aspos_present = raw.aspos_present;
+  s.aspos_tracking = static_cast<AsposTracking>(raw.aspos_tracking);
   s.start = from_raw(raw.start);
   s.sent = from_raw(raw.sent);
   s.sent_velocity = from_raw(raw.sent_velocity);
@@ -586,6 +721,10 @@ RsiClientStats RsiClient::stats() const {
   s.refused_setpoints = s.refused_segments + s.refused_commands;
   s.held_cycles = m.held.load();
   s.rebased_cycles = m.rebased.load();
+  s.aspos_tracking = static_cast<AsposTracking>(m.tracking_pub.load());
+  s.aspos_lag_cycles = m.tracking_lag_pub.load();
+  s.aspos_residual_max_deg = m.residual_max_pub.load();
+  s.aspos_mismatch_cycles = m.aspos_mismatch.load();
   s.malformed_datagrams = m.malformed.load();
   s.unknown_sender = m.unknown_sender.load();
   s.ipoc_not_increasing = m.ipoc_bad.load();

@@ -212,7 +212,9 @@ RsiConfigResult protocol_options_from(const RsiEthernetConfig& c, CorrectionMode
     else if (u == "DEF_ASPOS") required |= kRobASPos;
     else if (u == "DEF_DELAY") required |= kRobDelay;
   }
-  if (!(required & kRobASPos)) return fail("RSI Ethernet config: SEND must contain DEF_ASPos (the client needs the start pose)");
+  // The start pose comes from ASPos, or from AIPos when the config sends no ASPos (rsi_client.h).
+  if (!(required & (kRobASPos | kRobAIPos)))
+    return fail("RSI Ethernet config: SEND must contain DEF_ASPos or DEF_AIPos (the client needs the start pose)");
   out.required_rob_elements = required;
   return {};
 }

@@ -22,7 +22,16 @@
 //   - datagrams from an unknown sender, with an IPOC that does not increase, malformed or
 //     oversized ones are not answered; they are counted and logged.
 // A session starts with the first datagram (its ASPos is the start pose of the absolute
-// correction) and ends after `session_timeout_s` of silence.
+// correction; without <ASPos>, its AIPos) and ends after `session_timeout_s` of silence.
+//
+// <ASPos> is not trusted blindly: RSI configurations differ (ASPos absent from the Ethernet
+// config, lagging, rounded, frozen at the start pose, or the KRL program's setpoint without the
+// correction). The client compares it every cycle with its own last commands (within
+// `aspos_tolerance_deg` and `aspos_max_lag_cycles`) and decides within a few moving cycles whether
+// it tracks the corrections (AsposTracking, one event). Only an <ASPos> that tracks them with no
+// lag re-bases the guard after a held (late) correction and is published as `commanded`; otherwise
+// the guard keeps the client's own command history and `commanded` is the command sent, so a
+// controller that reports no usable ASPos never makes a feasible trajectory refused.
 //
 // Timing: the reply is built and sent on the receiving thread right after the datagram is read;
 // arrival (the kernel's receive time stamp, on CLOCK_MONOTONIC) -> sendto() return goes into a
@@ -86,7 +95,21 @@ struct RsiClientOptions {
   // Forward kinematics (flange in the robot base, metres) for Cartesian corrections; required
   // when protocol.correction_space == kCartesian.
   std::function<Eigen::Isometry3d(const JointVector&)> flange_in_base;
+  // The <ASPos> check (see above): the largest difference (deg, any axis) between <ASPos> and a
+  // command sent that still counts as that command (the controller's rounding of ASPos), and the
+  // most cycles <ASPos> may lag the commands. Defaults 0.01 deg (ASPos with 2 decimals or more)
+  // and 4 cycles.
+  double aspos_tolerance_deg = 0.01;
+  int aspos_max_lag_cycles = 4;
 };
+
+// Whether the controller's <ASPos> follows the corrections sent.
+enum class AsposTracking {
+  kUndecided,    // not enough motion yet to tell (the robot has stood still)
+  kTracking,     // <ASPos> equals a recent command (within the tolerance and lag)
+  kNotTracking,  // absent, frozen, or not including the correction
+};
+const char* to_string(AsposTracking t);
 
 // One segment of future commands: points[i] is the command for IPOC first_ipoc + i * increment.
 struct SetpointSegment {
@@ -110,7 +133,12 @@ struct RsiCycleState {
   std::int64_t arrival_ns = 0;     // CLOCK_MONOTONIC arrival of the datagram
   std::int64_t delay = 0;          // the controller's <Delay D>
   JointVector actual = JointVector::Zero();       // AIPos (rad)
-  JointVector commanded = JointVector::Zero();    // ASPos (rad): the controller's setpoint
+  // The controller's setpoint (rad): <ASPos> when it tracks the corrections, else the command
+  // sent (what the controller applies when it does not report it usably).
+  JointVector commanded = JointVector::Zero();
+  bool aspos_present = false;                     // the datagram had <ASPos>
+  JointVector aspos = JointVector::Zero();        // <ASPos> as received (rad); zero when absent
+  AsposTracking aspos_tracking = AsposTracking::kUndecided;
   JointVector start = JointVector::Zero();        // pose at session start (rad)
   JointVector sent = JointVector::Zero();         // command we answered (rad, as the controller reads it)
   JointVector sent_velocity = JointVector::Zero();      // rad/s, finite difference of sent commands
@@ -139,6 +167,8 @@ enum class RsiEventKind {
   kSchedulingStall,         // the host did not run the thread in time (see host_stalls)
   kCommandNotApplied,       // <ASPos> differs from the last command sent (a late reply was held):
                             // the guard's history is re-based on what the controller applied
+  kAsposTracking,           // the <ASPos> check decided (once per session and verdict): it
+                            // tracks the corrections, or it does not and is ignored
 };
 
 const char* to_string(RsiEventKind kind);
@@ -158,6 +188,12 @@ struct RsiClientStats {
   std::uint64_t refused_commands = 0;
   std::uint64_t held_cycles = 0;        // cycles answered with the brake/hold fallback
   std::uint64_t rebased_cycles = 0;     // <ASPos> showed a held (late) correction: checks re-based
+  // The <ASPos> check of the latest session: verdict, the lag it tracks with (cycles; -1 when
+  // not tracking or undecided) and the largest difference seen while tracking (deg).
+  AsposTracking aspos_tracking = AsposTracking::kUndecided;
+  int aspos_lag_cycles = -1;
+  double aspos_residual_max_deg = 0;
+  std::uint64_t aspos_mismatch_cycles = 0;  // cycles whose <ASPos> matched no recent command
   std::uint64_t malformed_datagrams = 0;
   std::uint64_t unknown_sender = 0;
   std::uint64_t ipoc_not_increasing = 0;

@@ -27,7 +27,9 @@
 // The history of the dynamic checks is what the controller applied: the RSI client re-bases it
 // (rebase()) on the commanded axis positions the controller reports (<ASPos>) when they differ
 // from what was sent - after a late reply the controller holds the previous correction for a
-// cycle, and the next command must be checked against that, not against the late one.
+// cycle, and the next command must be checked against that, not against the late one. Only an
+// <ASPos> the client found to track its corrections is used so (rsi_client.h); otherwise the
+// history is the commands sent.
 //
 // Inputs are radians in our joint convention; T is the RSI cycle (4 ms). No I/O, no globals;
 // messages are formatted only when a check fails.
