@@ -371,3 +371,119 @@ TEST(RsiSession, CartesianCorrectionsReproduceTheJointTrajectory) {
 }
 
 }  // namespace
+
+// Controllers unlike ours on the simulator's own (real-time) clock: <ASPos> frozen at the start
+// pose, absent or rounded, the period 3.9 or 4.1 ms with jitter. The client streams the same
+// smooth trajectory through each: no refusal, no violation, the verdict on <ASPos> as expected,
+// and the controller ends where the trajectory is.
+struct ModeCase {
+  const char* name;
+  AsposMode aspos;
+  double period_s, jitter_s;
+  AsposTracking expected;
+};
+
+class RsiSessionModes : public ::testing::TestWithParam<ModeCase> {};
+
+TEST_P(RsiSessionModes, StreamsTheTrajectoryWithoutRefusalOrViolation) {
+  const ModeCase& c = GetParam();
+  RsiClient client(loopback_client_options());
+  client.start();
+  KrC4SimulatorOptions so = loopback_sim_options(client.local_port());
+  so.rsi.aspos = c.aspos;
+  so.rsi.aspos_precision = 2;
+  so.period_s = c.period_s;
+  so.period_jitter_s = c.jitter_s;
+  so.period_seed = 11;
+  const JointVector start = so.start_pose;
+  const JointVector amplitude = deg(20, 10, -15, 30, -20, 40);
+  KrC4Simulator sim(so);
+  sim.start();
+  TrajectoryStreamer streamer(client, cosine_swing(start, amplitude, 1.0), /*lookahead=*/40);
+  TOPSPIN_RUN_CYCLES_OR_SKIP_ON_HOST_STALL(client, sim, 300u);
+  streamer.stop();
+  sim.stop();
+  client.stop();
+  const SimReport rep = sim.report();
+  const RsiClientStats st = client.stats();
+  const auto events = client.drain_events();
+  if (std::string why; rep.late_replies > 0 && host_stalled(st, rep.late_replies, &why)) GTEST_SKIP() << why;
+  EXPECT_EQ(rep.violations.size(), 0u) << (rep.violations.empty() ? "" : rep.violations[0].message);
+  EXPECT_EQ(st.refused_setpoints, 0u) << dump_events(events);
+  EXPECT_EQ(streamer.refused(), 0);
+  EXPECT_EQ(st.malformed_datagrams, 0u) << dump_events(events);
+  EXPECT_LE(st.held_cycles, 25u) << dump_events(events);
+  EXPECT_GT(rep.max_velocity_ratio, 0.05);
+  EXPECT_EQ(st.aspos_tracking, c.expected) << dump_events(events);
+  int verdicts = 0;
+  for (const RsiEvent& e : events) verdicts += e.kind == RsiEventKind::kAsposTracking;
+  EXPECT_EQ(verdicts, 1) << dump_events(events);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Controllers, RsiSessionModes,
+    ::testing::Values(ModeCase{"frozen_4_1ms_jitter", AsposMode::kFrozen, 0.0041, 0.0002, AsposTracking::kNotTracking},
+                      ModeCase{"absent_3_9ms_jitter", AsposMode::kAbsent, 0.0039, 0.0002, AsposTracking::kNotTracking},
+                      ModeCase{"rounded_4ms_jitter", AsposMode::kRounded, 0, 0.0003, AsposTracking::kTracking}),
+    [](const ::testing::TestParamInfo<ModeCase>& i) { return std::string(i.param.name); });
+
+// The controller's periods: seeded and reproducible, jitter that does not accumulate (the sum of
+// n intervals is n periods up to one jitter at each end), and bad values refused.
+TEST(RsiSimPeriods, SeededJitterKeepsThePhase) {
+  KrC4SimulatorOptions o;
+  o.period_s = 0.0041;
+  o.period_jitter_s = 0.0003;
+  o.period_seed = 5;
+  CyclePeriods a(o), b(o);
+  double sum = 0, lo = 1, hi = 0;
+  for (int i = 0; i < 10000; ++i) {
+    const double x = a.next();
+    EXPECT_EQ(x, b.next());
+    sum += x;
+    lo = std::min(lo, x);
+    hi = std::max(hi, x);
+  }
+  EXPECT_NEAR(sum, 10000 * 0.0041, 2 * 0.0003 + 1e-12);
+  EXPECT_GE(lo, 0.0041 - 2 * 0.0003 - 1e-12);
+  EXPECT_LE(hi, 0.0041 + 2 * 0.0003 + 1e-12);
+  EXPECT_LT(lo, 0.0041 - 0.0003);  // it really jitters
+  KrC4SimulatorOptions o6 = o;
+  o6.period_seed = 6;
+  CyclePeriods c5(o), c6(o6);
+  EXPECT_NE(c5.next(), c6.next());  // another seed, another sequence
+  CyclePeriods d(KrC4SimulatorOptions{});
+  EXPECT_EQ(d.next(), 0.004);  // no period given: the cycle
+  KrC4SimulatorOptions bad;
+  bad.period_s = 0.006;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad.period_s = 0.0041;
+  bad.period_jitter_s = 0.0011;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad.period_jitter_s = 0;
+  bad.rsi.aspos_precision = 10;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
+TEST(RsiSimPeriods, ModeParametersFromText) {
+  KrC4SimulatorOptions o;
+  set_sim_mode_param(o, "aspos", "absent");
+  set_sim_mode_param(o, "aspos_precision", "3");
+  set_sim_mode_param(o, "period", "0.0039");
+  set_sim_mode_param(o, "period_jitter", "0.0001");
+  set_sim_mode_param(o, "period_seed", "9");
+  EXPECT_EQ(o.rsi.aspos, AsposMode::kAbsent);
+  EXPECT_EQ(o.rsi.aspos_precision, 3);
+  EXPECT_DOUBLE_EQ(o.period_s, 0.0039);
+  EXPECT_DOUBLE_EQ(o.period_jitter_s, 0.0001);
+  EXPECT_EQ(o.period_seed, 9u);
+  EXPECT_NO_THROW(o.validate());
+  for (const auto& [name, value] : std::vector<std::pair<std::string, std::string>>{
+           {"aspos", "sometimes"}, {"aspos_precision", "2.5"}, {"aspos_precision", "12"}, {"period", "abc"}, {"period", "-1"}, {"nope", "1"}}) {
+    try {
+      set_sim_mode_param(o, name, value);
+      ADD_FAILURE() << name << "=" << value << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  }
+}

@@ -17,7 +17,9 @@
 //   params    interface (link | rsi | eki), start_joints, joint tracking (delay, lag), RSI
 //             Timeout and its counting, AXISCORRMON window, rsi_context file, EKI approximation,
 //             read latency, state period, overrides, end_run_on_stop (a stop ends the whole run:
-//             soak tests), the robot model (robot_nodes.h)
+//             soak tests), the robot model (robot_nodes.h); a controller unlike ours
+//             (kuka::sim_mode_params, shared with topspin-kuka-sim): aspos (tracking | frozen |
+//             absent | rounded), aspos_precision, period, period_jitter, period_seed
 //
 // Clocks. Real time: the simulator's own controller thread on a strict 4 ms clock; the node
 // polls its state. Virtual time: no thread - at the start of every cycle the node steps the
@@ -25,10 +27,13 @@
 // by `reply_timeout` of real time) until robot/KukaRsi's socket thread has answered from its
 // precomputed state; EKI reads exactly the bytes the EKI node announced it wrote, and sends its
 // state on the grid of state_period. Everything exchanged is therefore fixed by the virtual-time
-// order of the graph: the same graph and seed give the same run (docs/robot.md).
+// order of the graph: the same graph and seed give the same run (docs/robot.md). With `period`
+// or `period_jitter` the steps follow the controller's own periods (kuka::CyclePeriods, seeded)
+// instead of the cycle grid.
 // Summary: status, error, cycles, replies, late replies, violations (count and messages), ...
 // A test fails on any violation.
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <string>
 
@@ -105,9 +110,46 @@ class KukaSimulatorNode final : public Node {
         .param(ParamSpec::real("poll_period", 0.001).unit("s").range(0.0002, 0.01).doc("Real time: how often the state is read."))
         .param(ParamSpec::boolean("end_run_on_stop", false)
                    .doc("End the whole run when the controller stops on a violation (soak tests: nothing after it counts)."));
+    for (const SimModeParam& m : sim_mode_params()) {
+      ParamSpec ps = m.kind == SimModeParam::Kind::kChoice ? ParamSpec::choice(m.name, m.default_value, m.choices)
+                     : m.kind == SimModeParam::Kind::kReal ? ParamSpec::real(m.name, std::stod(m.default_value))
+                                                           : ParamSpec::integer(m.name, std::stoll(m.default_value));
+      if (m.kind != SimModeParam::Kind::kChoice) ps.range(m.min, m.max);
+      if (!m.unit.empty()) ps.unit(m.unit);
+      s.param(ps.doc(m.doc));
+    }
+    // The period rules need the cycle: the library's validation, run at graph validation.
+    s.rule([](const Params& p) {
+      KrC4SimulatorOptions o;
+      o.cycle_s = p.real("cycle");
+      apply_modes(p, o);
+      try {
+        o.validate();
+      } catch (const std::invalid_argument& e) {
+        std::string m = e.what();
+        const std::string prefix = "KrC4SimulatorOptions: ";
+        if (m.rfind(prefix, 0) == 0) m = m.substr(prefix.size());
+        throw std::invalid_argument("parameters period / period_jitter / cycle: " + m);
+      }
+    });
     add_robot_model_params(s);
     s.doc("See plugins/robot/kuka/include/topspin/kuka/kuka_sim.h, docs/kuka.md and docs/robot.md.");
     return s;
+  }
+
+  // The controller modes (sim_mode_params) from the node's parameters.
+  static void apply_modes(const Params& p, KrC4SimulatorOptions& o) {
+    char buf[64];
+    for (const SimModeParam& m : sim_mode_params()) {
+      if (m.kind == SimModeParam::Kind::kChoice) {
+        set_sim_mode_param(o, m.name, p.text(m.name));
+      } else if (m.kind == SimModeParam::Kind::kReal) {
+        std::snprintf(buf, sizeof buf, "%.17g", p.real(m.name));
+        set_sim_mode_param(o, m.name, buf);
+      } else {
+        set_sim_mode_param(o, m.name, std::to_string(p.integer(m.name)));
+      }
+    }
   }
 
   void configure(NodeContext& ctx) override {
@@ -141,8 +183,13 @@ class KukaSimulatorNode final : public Node {
     ctx.on(kLink, [this, &ctx](const KukaLink& l, Time) { on_link(ctx, l); });
     if (realtime_) {
       ctx.add_timer(Duration::seconds(p.real("poll_period")), [this, &ctx] { poll(ctx); });
-    } else {
+    } else if (base_.period_s == 0 && base_.period_jitter_s == 0) {
       ctx.add_timer(Duration::seconds(cycle_), [this, &ctx] { step(ctx); }, Duration::seconds(kSimulatorPhase * cycle_));
+    } else {
+      // A controller off the cycle grid: each step at the previous one plus the next period.
+      periods_ = std::make_unique<CyclePeriods>(base_);
+      next_step_s_ = kSimulatorPhase * cycle_;
+      ctx.call_at(Time::from_seconds(next_step_s_), [this, &ctx] { step_off_grid(ctx); });
     }
   }
 
@@ -179,6 +226,9 @@ class KukaSimulatorNode final : public Node {
       ctx.report("malformed_replies", r.malformed_replies);
       ctx.report("clamped_corrections", r.clamped_corrections);
       ctx.report("controller_overruns", r.controller_overruns);
+      ctx.report("aspos", to_string(sim_->options().rsi.aspos));
+      ctx.report("period", sim_->options().period_s > 0 ? sim_->options().period_s : sim_->options().cycle_s);
+      ctx.report("period_jitter", sim_->options().period_jitter_s);
     } else {
       ctx.report("eki_messages", r.eki_messages);
       ctx.report("eki_bad_messages", r.eki_bad_messages);
@@ -249,6 +299,7 @@ class KukaSimulatorNode final : public Node {
     o.eki.state_period_s = p.real("state_period");
     o.eki.velocity_override = p.real("velocity_override");
     o.eki.acceleration_override = p.real("acceleration_override");
+    apply_modes(p, o);
     return o;
   }
 
@@ -311,6 +362,12 @@ class KukaSimulatorNode final : public Node {
     if (sim_->halted() || ++steps_ % 25 == 0) report_violations(ctx, sim_->report(), true);
   }
 
+  void step_off_grid(NodeContext& ctx) {
+    step(ctx);
+    next_step_s_ += periods_->next();
+    ctx.call_at(Time::from_seconds(next_step_s_), [this, &ctx] { step_off_grid(ctx); });
+  }
+
   void poll(NodeContext& ctx) {
     if (!sim_) return;
     const SimRobotState st = sim_->state();
@@ -361,6 +418,8 @@ class KukaSimulatorNode final : public Node {
 
   std::shared_ptr<const domain::RobotModel> model_;
   std::unique_ptr<KrC4Simulator> sim_;
+  std::unique_ptr<CyclePeriods> periods_;
+  double next_step_s_ = 0;
   KrC4SimulatorOptions base_;
   double cycle_ = 0.004, reply_timeout_ = 2.0;
   bool realtime_ = false, started_ = false, end_run_on_stop_ = false;

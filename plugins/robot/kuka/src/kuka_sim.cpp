@@ -102,6 +102,76 @@ const char* to_string(ViolationKind kind) {
   return "unknown";
 }
 
+const char* to_string(AsposMode m) {
+  switch (m) {
+    case AsposMode::kTracking: return "tracking";
+    case AsposMode::kFrozen: return "frozen";
+    case AsposMode::kAbsent: return "absent";
+    case AsposMode::kRounded: return "rounded";
+  }
+  return "unknown";
+}
+
+CyclePeriods::CyclePeriods(const KrC4SimulatorOptions& o)
+    : mean_(o.period_s > 0 ? o.period_s : o.cycle_s), jitter_(o.period_jitter_s), rng_(o.period_seed) {}
+
+double CyclePeriods::next() {
+  if (jitter_ <= 0) return mean_;
+  // Cycle k leaves at k * period + j_k (a clock whose wake-ups jitter, not one whose phase
+  // wanders): the interval is period + j_{k+1} - j_k.
+  const double u = static_cast<double>(rng_() >> 11) * 0x1.0p-53;  // [0, 1), the same everywhere
+  const double j = jitter_ * (2 * u - 1);
+  const double interval = mean_ + j - last_jitter_;
+  last_jitter_ = j;
+  return interval;
+}
+
+const std::vector<SimModeParam>& sim_mode_params() {
+  using K = SimModeParam::Kind;
+  static const std::vector<SimModeParam> params = {
+      {"aspos", K::kChoice, "tracking", 0, 0, {"tracking", "frozen", "absent", "rounded"}, "",
+       "RSI: what <ASPos> reports: the command applied (a KR C4), the start pose every cycle (frozen), nothing "
+       "(absent), or the command rounded to aspos_precision decimals."},
+      {"aspos_precision", K::kInteger, "2", 0, 9, {}, "", "RSI, aspos rounded: decimals of <ASPos>."},
+      {"period", K::kReal, "0", 0, 0.2, {}, "s",
+       "RSI: period of the controller's clock; 0: the interpolation cycle, else within 25 % of it (a PC-based "
+       "controller: 0.0039 - 0.0041)."},
+      {"period_jitter", K::kReal, "0", 0, 0.05, {}, "s",
+       "RSI: uniform jitter +- this of every cycle's time (seeded by period_seed; it does not accumulate), below a quarter of the period."},
+      {"period_seed", K::kInteger, "1", 0, 4294967295.0, {}, "", "RSI: seed of the period jitter."},
+  };
+  return params;
+}
+
+void set_sim_mode_param(KrC4SimulatorOptions& o, const std::string& name, const std::string& value) {
+  const std::vector<SimModeParam>& ps = sim_mode_params();
+  auto it = std::find_if(ps.begin(), ps.end(), [&](const SimModeParam& p) { return p.name == name; });
+  if (it == ps.end()) throw std::invalid_argument("unknown controller mode parameter '" + name + "'");
+  auto bad = [&](const std::string& why) { throw std::invalid_argument(name + ": '" + value + "' " + why); };
+  if (it->kind == SimModeParam::Kind::kChoice) {
+    if (std::find(it->choices.begin(), it->choices.end(), value) == it->choices.end()) bad("is not one of tracking, frozen, absent, rounded");
+    o.rsi.aspos = value == "frozen" ? AsposMode::kFrozen : value == "absent" ? AsposMode::kAbsent
+                  : value == "rounded" ? AsposMode::kRounded : AsposMode::kTracking;
+    return;
+  }
+  double v = 0;
+  try {
+    std::size_t used = 0;
+    v = std::stod(value, &used);
+    if (used != value.size()) bad("is not a number");
+  } catch (const std::invalid_argument&) {
+    bad("is not a number");
+  } catch (const std::out_of_range&) {
+    bad("is out of range");
+  }
+  if (!std::isfinite(v) || v < it->min || v > it->max) bad("is outside [" + format("%g", it->min) + ", " + format("%g", it->max) + "]");
+  if (it->kind == SimModeParam::Kind::kInteger && v != std::floor(v)) bad("is not an integer");
+  if (name == "aspos_precision") o.rsi.aspos_precision = static_cast<int>(v);
+  else if (name == "period") o.period_s = v;
+  else if (name == "period_jitter") o.period_jitter_s = v;
+  else if (name == "period_seed") o.period_seed = static_cast<std::uint64_t>(v);
+}
+
 JointVector KrC4SimulatorOptions::default_start_pose() {
   JointVector q;
   q << 0.0, -90.0, 90.0, 0.0, 45.0, 0.0;
@@ -121,6 +191,11 @@ void KrC4SimulatorOptions::validate() const {
   }
   tracking.validate();
   if (!(duration_s >= 0) || !std::isfinite(duration_s)) bad("duration_s must be >= 0");
+  if (!std::isfinite(period_s) || (period_s != 0 && std::abs(period_s - cycle_s) > 0.25 * cycle_s))
+    bad("period_s must be 0 (the cycle) or within 25 % of cycle_s");
+  const double period = period_s > 0 ? period_s : cycle_s;
+  if (!(period_jitter_s >= 0) || !(period_jitter_s < 0.25 * period)) bad("period_jitter_s must be in [0, period / 4)");
+  if (rsi.aspos_precision < 0 || rsi.aspos_precision > 9) bad("rsi.aspos_precision must be in [0, 9]");
   if (interface == SimInterface::kRsi) {
     rsi.protocol.validate();
     if (rsi.timeout_packets < 1) bad("rsi.timeout_packets must be >= 1");
@@ -399,12 +474,16 @@ void KrC4Simulator::Impl::run_rsi() {
   const std::int64_t duration_ns = static_cast<std::int64_t>(options.duration_s * 1e9);
   const std::int64_t t0 = monotonic_ns() + 1'000'000;
   L.last_sent_ns = t0;
+  CyclePeriods periods(options);
+  std::int64_t tick = t0, period_ns = T;
   for (std::uint64_t k = 0;; ++k) {
-    // Strict clock: cycle k is processed at t0 + k T. The sensor has one cycle from the moment
-    // its datagram left; when this (not hard real-time) thread sent it late, the reply may still
-    // come after the tick, and the cycle waits for it until sent + T.
-    const std::int64_t tick = t0 + static_cast<std::int64_t>(k) * T;
-    const std::int64_t reply_deadline = L.expecting ? std::max(tick, L.last_sent_ns + T) : tick;
+    // Strict clock: cycle k is processed at t0 + k T (T the period: the cycle, or the periods
+    // drawn for a controller off it). The sensor has one period from the moment its datagram
+    // left; when this (not hard real-time) thread sent it late, the reply may still come after
+    // the tick, and the cycle waits for it until sent + T.
+    if (k > 0) tick += period_ns;
+    const std::int64_t reply_deadline = L.expecting ? std::max(tick, L.last_sent_ns + period_ns) : tick;
+    period_ns = static_cast<std::int64_t>(std::llround(periods.next() * 1e9));  // to cycle k + 1
     // Collect the reply to the previous datagram. A reply counts as on time when the kernel
     // received it before the deadline (its timestamp), even if this thread wakes up late; after
     // the deadline the socket is drained without waiting.
@@ -554,9 +633,13 @@ void KrC4Simulator::Impl::rsi_cycle(std::uint64_t k, std::int64_t tick) {
   RsiRobotState s;
   s.ipoc = ro.ipoc_start + k * ro.ipoc_increment;
   s.aipos = joints_to_wire(follower.position(), options.axis_convention);
-  s.aspos = joints_to_wire(q_cmd, options.axis_convention);
+  s.aspos = ro.aspos == AsposMode::kFrozen ? L.start_axis : joints_to_wire(q_cmd, options.axis_convention);
+  if (ro.aspos == AsposMode::kRounded) {
+    const double scale = std::pow(10.0, ro.aspos_precision);
+    for (double& v : s.aspos) v = std::round(v * scale) / scale;
+  }
   s.delay = static_cast<std::int64_t>(L.late_total);
-  s.present = kRobAIPos | kRobASPos | kRobDelay | kRobIpoc;
+  s.present = kRobAIPos | kRobDelay | kRobIpoc | (ro.aspos == AsposMode::kAbsent ? 0u : static_cast<unsigned>(kRobASPos));
   if (options.model) {
     s.rist = detail::flange_pose_to_wire(options.model->flange_in_base(follower.position()));
     s.rsol = detail::flange_pose_to_wire(options.model->flange_in_base(q_cmd));

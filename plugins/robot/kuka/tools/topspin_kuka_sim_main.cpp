@@ -5,6 +5,7 @@
 //
 //   topspin-kuka-sim --interface rsi --rsi-client 127.0.0.1:59152 --duration 10
 //   topspin-kuka-sim --interface eki --eki-bind 127.0.0.1:54600 --summary-json run.json
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -48,7 +49,8 @@ A KR C4 controller simulator for KUKA RSI and EKI over real sockets.
   --timeout N                    ETHERNET Timeout: late replies before RSI stops (default 100)
   --timeout-counting cumulative|consecutive   (default cumulative)
   --axiscorrmon DEG              AXISCORRMON MaxA1..A6 for all axes (default 150)
- EKI
+ RSI, a controller unlike ours (the parameters of robot/KukaSimulator, same names)
+%MODES% EKI
   --eki-bind HOST:PORT           EKI server address (default 127.0.0.1:54600)
   --eki-transport tcp|udp        (default tcp)
   --eki-state-period S           robot state message period (default 0.012)
@@ -119,6 +121,26 @@ const char* status_name(SimStatus s) {
   return "unknown";
 }
 
+// The mode flags, from the one declaration they share with robot/KukaSimulator.
+std::string flag_of(const std::string& name) {
+  std::string f = "--" + name;
+  std::replace(f.begin(), f.end(), '_', '-');
+  return f;
+}
+
+std::string usage() {
+  std::string modes;
+  for (const SimModeParam& m : sim_mode_params()) {
+    std::string left = "  " + flag_of(m.name) + " " +
+                       (m.kind == SimModeParam::Kind::kChoice ? std::string("MODE") : m.unit.empty() ? std::string("N") : std::string("S"));
+    if (left.size() < 33) left.resize(33, ' ');
+    modes += left + m.doc + " (default " + m.default_value + ")\n";
+  }
+  std::string u = kUsage;
+  u.replace(u.find("%MODES%"), 7, modes);
+  return u;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -136,7 +158,7 @@ int main(int argc, char** argv) {
       return args[++i];
     };
     if (a == "--help" || a == "-h") {
-      std::cout << kUsage;
+      std::cout << usage();
       return 0;
     } else if (a == "--interface") {
       const std::string v = value();
@@ -214,7 +236,14 @@ int main(int argc, char** argv) {
     } else if (a == "--priority") {
       o.realtime_priority = static_cast<int>(to_int(value(), a));
     } else {
-      die("unknown option '" + a + "'");
+      const std::vector<SimModeParam>& modes = sim_mode_params();
+      auto m = std::find_if(modes.begin(), modes.end(), [&](const SimModeParam& p) { return flag_of(p.name) == a; });
+      if (m == modes.end()) die("unknown option '" + a + "'");
+      try {
+        set_sim_mode_param(o, m->name, value());
+      } catch (const std::invalid_argument& e) {
+        die(a + ": " + e.what());
+      }
     }
   }
   if (!(velocity_scale > 0) || !(acceleration_scale > 0)) die("limit scales must be > 0");
@@ -283,7 +312,8 @@ int main(int argc, char** argv) {
                 {"late_replies", rep.late_replies},         {"stale_replies", rep.stale_replies},
                 {"malformed_replies", rep.malformed_replies}, {"last_reply_error", rep.last_reply_error},
                 {"clamped_corrections", rep.clamped_corrections}, {"controller_overruns", rep.controller_overruns},
-                {"timeout_packets", o.rsi.timeout_packets}};
+                {"timeout_packets", o.rsi.timeout_packets},       {"aspos", to_string(o.rsi.aspos)},
+                {"period_s", o.period_s > 0 ? o.period_s : o.cycle_s}, {"period_jitter_s", o.period_jitter_s}};
   } else {
     j["eki"] = {{"messages", rep.eki_messages},         {"bad_messages", rep.eki_bad_messages},
                 {"skipped_messages", rep.eki_skipped_messages}, {"motions", rep.eki_motions},

@@ -22,6 +22,13 @@
 //   `approximation_fraction` of its motion and the next target is known; otherwise stop exactly)
 //   and sends <TopspinState> every `state_period_s`.
 //
+// Controllers that differ from our KR C4 configuration (RsiSimOptions::aspos, and the clock's
+// period): <ASPos> frozen at the start pose (a controller that applies the corrections to AIPos
+// only), absent (an Ethernet config without DEF_ASPos), or rounded to fewer decimals; the
+// controller's period off the interpolation cycle (a PC-based simulator: 3.9 - 4.1 ms) with a
+// seeded uniform jitter per cycle. The IPOC still counts ipoc_increment per cycle and the axes and
+// the monitoring still run on cycle_s: only when the datagrams leave changes.
+//
 // In both modes it publishes the robot state (commanded and actual joints, flange and racket pose
 // in the table frame when a RobotModel is given) through a callback every cycle, and reports
 // every violation. Stop: the command freezes, the axes come to rest, no more datagrams are sent.
@@ -47,6 +54,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <random>
 #include <string>
 #include <thread>
 #include <vector>
@@ -62,6 +70,10 @@ enum class SimInterface { kRsi, kEki };
 enum class SimClock { kInternal, kExternal };
 enum class TimeoutCounting { kCumulative, kConsecutive };
 enum class EkiTransport { kTcp, kUdp };
+// What <ASPos> reports: the command applied (a KR C4), the start pose every cycle, nothing, or the
+// command rounded to `aspos_precision` decimals.
+enum class AsposMode { kTracking, kFrozen, kAbsent, kRounded };
+const char* to_string(AsposMode m);
 
 struct RsiSimOptions {
   // Where the RSI client listens (IP_NUMBER, PORT of the RSI Ethernet config).
@@ -89,6 +101,10 @@ struct RsiSimOptions {
   Wire6 axiscorrmon_max_deg = {150, 150, 150, 150, 150, 150};
   // Cartesian mode: largest total correction X,Y,Z (mm), A,B,C (deg) before RSI stops.
   Wire6 poscorrmon_max = {1500, 1500, 1500, 360, 360, 360};
+  // <ASPos> (see AsposMode). Default tracking; `aspos_precision` decimals in kRounded (0..9,
+  // default 2).
+  AsposMode aspos = AsposMode::kTracking;
+  int aspos_precision = 2;
 };
 
 struct EkiSimOptions {
@@ -200,6 +216,13 @@ struct KrC4SimulatorOptions {
   EkiSimOptions eki;
   // Internal (own thread, real time) or external clock (step(), virtual time). Default internal.
   SimClock clock = SimClock::kInternal;
+  // Period of the controller's clock (s) when it is not the interpolation cycle (0: cycle_s;
+  // otherwise within 25 % of it), and a uniform jitter of +-period_jitter_s of each cycle's time
+  // (below a quarter of the period; it does not accumulate), drawn from period_seed. The internal clock sends on it; an external
+  // clock takes the times from CyclePeriods (robot/KukaSimulator).
+  double period_s = 0;
+  double period_jitter_s = 0;
+  std::uint64_t period_seed = 1;
   // Run time (s); 0 runs until stop().
   double duration_s = 0;
   // SCHED_FIFO priority of the controller thread (0: normal). Best effort.
@@ -212,6 +235,39 @@ struct KrC4SimulatorOptions {
   static JointVector default_start_pose();
   void validate() const;  // throws std::invalid_argument
 };
+
+// The controller's cycle-to-cycle intervals (s) for KrC4SimulatorOptions' period fields: cycle k
+// is due at k * period + j_k, j_k uniform in +-period_jitter_s (late or early wake-ups of a clock
+// that keeps its phase). The same options give the same sequence on every platform (mt19937_64,
+// its raw output to [0, 1)).
+class CyclePeriods {
+ public:
+  explicit CyclePeriods(const KrC4SimulatorOptions& o);
+  double next();
+  double mean() const { return mean_; }
+
+ private:
+  double mean_, jitter_, last_jitter_ = 0;
+  std::mt19937_64 rng_;
+};
+
+// The controller's modes as parameters, declared once for robot/KukaSimulator (node parameters
+// `name`) and topspin-kuka-sim (flags `--` + name with '-' for '_'): ASPos mode and precision,
+// period, jitter and seed.
+struct SimModeParam {
+  enum class Kind { kChoice, kReal, kInteger };
+  std::string name;
+  Kind kind;
+  std::string default_value;  // as text
+  double min = 0, max = 0;    // kReal / kInteger
+  std::vector<std::string> choices;
+  std::string unit;
+  std::string doc;
+};
+const std::vector<SimModeParam>& sim_mode_params();
+// Sets one of them from its text (a flag's argument, a parameter's value). Throws
+// std::invalid_argument naming the parameter for an unknown name or a bad value.
+void set_sim_mode_param(KrC4SimulatorOptions& o, const std::string& name, const std::string& value);
 
 class KrC4Simulator {
  public:
