@@ -1,8 +1,9 @@
 // robot/KukaRsi with robot/KukaSimulator: real time for a few seconds (0 missed cycles, 0
 // violations, allowing the host-stall skip rule of docs/kuka.md), virtual time deterministic
 // across two runs, unsafe setpoints refused and never sent, the RSI Ethernet config file, Cartesian
-// (RKorr) and relative corrections through the whole chain, and the simulator node reporting a
-// violation and stopping like a KR C4.
+// (RKorr) and relative corrections through the whole chain, the simulator node reporting a
+// violation and stopping like a KR C4, and graphs/robot_rsi_sim.yaml against controllers unlike
+// ours (<ASPos> frozen, absent, rounded; the period off 4 ms, with jitter).
 #include <cmath>
 
 #include "robot_nodes_test_util.h"
@@ -270,6 +271,82 @@ TEST(RsiNode, ArbitraryPortIsRefusedClearlyWhenTaken) {
   const RunResult r = bench().run_text(yaml);
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.error.find(std::to_string(port)), std::string::npos) << r.error;
+}
+
+// graphs/robot_rsi_sim.yaml (5 strokes) against each controller mode of robot/KukaSimulator: all 5
+// strokes, no refused or late setpoint, no violation, the client's verdict on <ASPos>.
+struct GraphMode {
+  const char* name;
+  std::vector<std::string> overrides;
+  bool tracking;
+};
+
+class RsiControllerModes : public ::testing::TestWithParam<GraphMode> {};
+
+RunResult run_rsi_graph(const std::vector<std::string>& extra) {
+  std::vector<std::string> o = port_overrides();
+  o.insert(o.end(), extra.begin(), extra.end());
+  return bench().run_file(std::string(TOPSPIN_SOURCE_DIR) + "/graphs/robot_rsi_sim.yaml", o);
+}
+
+TEST_P(RsiControllerModes, TheFiveStrokeGraphCompletesEveryStroke) {
+  const GraphMode& m = GetParam();
+  const RunResult r = run_rsi_graph(m.overrides);
+  ASSERT_TRUE(r.ok) << r.failed_node << ": " << r.error;
+  const Json& s = r.summary;
+  EXPECT_EQ(num(s, "planner", "strokes_completed"), 5) << s["robot"].dump();
+  EXPECT_EQ(num(s, "robot", "refused_setpoints"), 0) << s["robot"].dump();
+  EXPECT_EQ(num(s, "robot", "late_setpoints"), 0);
+  EXPECT_EQ(num(s, "robot", "rebased_cycles"), 0);
+  EXPECT_EQ(num(s, "robot", "missed_cycles"), 0);
+  EXPECT_LE(num(s, "robot", "held_cycles"), 3);  // the first cycles, before the planner's first setpoint
+  EXPECT_EQ(num(s, "planner", "restarts"), 0);
+  EXPECT_EQ(num(s, "controller", "violations"), 0) << s["controller"]["violation_messages"].dump();
+  EXPECT_EQ(s["robot"]["aspos_tracking"], m.tracking) << s["robot"].dump();
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Graph, RsiControllerModes,
+    ::testing::Values(GraphMode{"aspos_frozen", {"nodes.controller.params.aspos=frozen"}, false},
+                      GraphMode{"aspos_absent", {"nodes.controller.params.aspos=absent"}, false},
+                      GraphMode{"aspos_rounded", {"nodes.controller.params.aspos=rounded", "nodes.controller.params.aspos_precision=3"}, true},
+                      GraphMode{"period_3_9ms_jitter",
+                                {"nodes.controller.params.period=0.0039", "nodes.controller.params.period_jitter=0.0003"}, true},
+                      GraphMode{"period_4_1ms_jitter_frozen",
+                                {"nodes.controller.params.period=0.0041", "nodes.controller.params.period_jitter=0.0003",
+                                 "nodes.controller.params.aspos=frozen"},
+                                false},
+                      GraphMode{"jitter_absent",
+                                {"nodes.controller.params.period_jitter=0.0005", "nodes.controller.params.period_seed=4",
+                                 "nodes.controller.params.aspos=absent"},
+                                false}),
+    [](const ::testing::TestParamInfo<GraphMode>& i) { return std::string(i.param.name); });
+
+// The default (a KR C4's tracking <ASPos>, 4 ms) is the committed behaviour: the verdict is
+// "tracking", nothing re-based, and the summary's motion is the one before the modes existed.
+TEST(RsiControllerModes, DefaultControllerTracks) {
+  const RunResult r = run_rsi_graph({});
+  ASSERT_TRUE(r.ok) << r.failed_node << ": " << r.error;
+  const Json& s = r.summary;
+  EXPECT_EQ(s["robot"]["aspos_tracking"], true);
+  EXPECT_EQ(num(s, "robot", "aspos_lag_cycles"), 0);
+  EXPECT_EQ(num(s, "robot", "aspos_mismatch_cycles"), 0);
+  EXPECT_EQ(num(s, "robot", "held_cycles"), 3);
+  EXPECT_EQ(num(s, "robot", "segments_submitted"), 3995);
+  EXPECT_EQ(num(s, "robot", "clock_resyncs"), 0);
+  EXPECT_EQ(num(s, "planner", "strokes_completed"), 5);
+  EXPECT_EQ(num(s, "planner", "accepted"), 595);
+  EXPECT_EQ(num(s, "controller", "cycles"), 2000);
+  EXPECT_NEAR(num(s, "controller", "max_velocity_ratio"), 0.7460308398950115, 1e-12);
+  EXPECT_NEAR(num(s, "controller", "max_acceleration_ratio"), 1.0000736613929861, 1e-12);
+}
+
+TEST(KukaSimulatorNode, ControllerModeParametersAreValidated) {
+  const std::string g = chain_yaml("virtual", 1.0, kSweep);
+  EXPECT_NE(bench().validation_error(g, {"nodes.controller.params.period=0.006"}).find("within 25 %"), std::string::npos);
+  EXPECT_NE(bench().validation_error(g, {"nodes.controller.params.period_jitter=0.002"}).find("period_jitter"), std::string::npos);
+  EXPECT_NE(bench().validation_error(g, {"nodes.controller.params.aspos=sometimes"}).find("aspos"), std::string::npos);
+  EXPECT_EQ(bench().validation_error(g, {"nodes.controller.params.period=0.0041", "nodes.controller.params.period_jitter=0.0002"}), "");
 }
 
 }  // namespace

@@ -20,16 +20,21 @@
 //   params    listen_address/port, controller_address/port, correction (AK | AKorr | RKorr),
 //             sen_type, correction_mode, precision, ethernet_config (the controller's RSI
 //             Ethernet file, overriding those), limits (fractions, position margin, AXISCORRMON
-//             window, collision check), realtime_priority, robot model (robot_nodes.h)
+//             window, collision check), realtime_priority, aspos_tolerance_deg and
+//             aspos_max_lag_cycles (when <ASPos> counts as tracking the commands), robot model
+//             (robot_nodes.h)
 //
 // Safety: every setpoint segment is checked by the library's SetpointGuard before it can be sent
 // (finite, position limits, AXISCORRMON window, collision of arm and racket, internal velocity and
 // acceleration), and every command again on the socket thread against what was actually sent;
 // refused ones are logged (events, warnings) and never sent - the client brakes and holds.
+// A controller whose <ASPos> does not follow the corrections (absent, frozen, without the
+// correction) is detected within a few moving cycles (event "ASPos tracking", summary
+// aspos_tracking: false); the state's `commanded` is then the command sent (rsi_client.h).
 // Braking after a refusal can end inside the collision margin; from there a point is accepted
 // only when it comes no closer to an obstacle than the point before it, so the planner can lead
 // the robot out (summary: escape_points) but never deeper in.
-// Summary keys: cycles, missed_cycles, reply_time_p50/p99/p999/max_us, refused_setpoints (and
+// Summary keys: cycles, missed_cycles, aspos_tracking (true | false | null: undecided), reply_time_p50/p99/p999/max_us, refused_setpoints (and
 // refused_segments, refused_commands), held_cycles, late_setpoints, host_stalls, the reply-time
 // histogram, ...
 //
@@ -37,9 +42,12 @@
 // the client's state at half of each cycle, after robot/KukaSimulator stepped the controller (the
 // simulator blocks until our socket thread has answered; the node waits until the client has
 // published that cycle) - so the same graph and seed give the same streams (docs/robot.md).
+#include <algorithm>
 #include <cmath>
+#include <deque>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <topspin/plugin.h>
@@ -109,6 +117,13 @@ class KukaRsiNode final : public Node {
         .param(ParamSpec::integer("silence_cycles", 25)
                    .range(2, 100000)
                    .doc("Cycles without a datagram after which the state says ok = false, status 'silent'."))
+        .param(ParamSpec::real("aspos_tolerance_deg", 0.01)
+                   .unit("deg")
+                   .range(1e-6, 1)
+                   .doc("<ASPos> within this of a command sent counts as that command (the controller's rounding)."))
+        .param(ParamSpec::integer("aspos_max_lag_cycles", 4)
+                   .range(0, 14)
+                   .doc("Most cycles <ASPos> may lag the commands and still count as tracking them."))
         .param(ParamSpec::real("virtual_wait", 2.0)
                    .unit("s")
                    .range(0.001, 60)
@@ -122,6 +137,7 @@ class KukaRsiNode final : public Node {
     const Params& p = ctx.params();
     model_ = std::make_shared<const domain::RobotModel>(robot_model_from_params(p));
     cycle_ = p.real("cycle");
+    step_ = period_step_ = cycle_;
     silence_ = static_cast<int>(p.integer("silence_cycles"));
     virtual_wait_ = p.real("virtual_wait");
     kuka::RsiClientOptions o;
@@ -148,6 +164,8 @@ class KukaRsiNode final : public Node {
     o.session_timeout_s = ctx.realtime() ? p.real("session_timeout") : 1e6;
     o.reply_budget_s = p.real("reply_budget_us") * 1e-6;
     o.realtime_priority = static_cast<int>(p.integer("realtime_priority"));
+    o.aspos_tolerance_deg = p.real("aspos_tolerance_deg");
+    o.aspos_max_lag_cycles = static_cast<int>(p.integer("aspos_max_lag_cycles"));
     o.guard.limits = model_->limits();
     o.guard.cycle_s = cycle_;
     o.guard.velocity_fraction = p.real("velocity_fraction");
@@ -239,6 +257,12 @@ class KukaRsiNode final : public Node {
     ctx.report("escape_points", escape_ ? escape_->escapes : 0);
     ctx.report("held_cycles", st.held_cycles);
     ctx.report("rebased_cycles", st.rebased_cycles);
+    ctx.report("aspos_tracking", st.aspos_tracking == kuka::AsposTracking::kUndecided
+                                     ? Json(nullptr)
+                                     : Json(st.aspos_tracking == kuka::AsposTracking::kTracking));
+    ctx.report("aspos_lag_cycles", st.aspos_lag_cycles);
+    ctx.report("aspos_residual_max_deg", st.aspos_residual_max_deg);
+    ctx.report("aspos_mismatch_cycles", st.aspos_mismatch_cycles);
     ctx.report("late_setpoints", late_setpoints_);
     ctx.report("setpoints", setpoints_);
     ctx.report("segments_submitted", segments_);
@@ -279,10 +303,60 @@ class KukaRsiNode final : public Node {
     return static_cast<double>(st.arrival_ns - mono_offset_ns_) * 1e-9;
   }
 
-  std::uint64_t ipoc_for(double t) const {
-    const double n = std::round((t - map_t0_) / cycle_);
-    const double i = static_cast<double>(map_ipoc0_) + static_cast<double>(increment_) * n;
-    return i <= 0 ? 0 : static_cast<std::uint64_t>(i);
+  // The planner's time of the command for IPOC n: tau(n) = tau_t_ + (n - tau_ipoc_) / increment *
+  // step_, anchored when the first setpoint of a session arrives (the setpoint for time t answers
+  // the datagram expected at t). step_ is the cycle, or the controller's measured period when
+  // that is shorter (a controller running fast, e.g. a PC-based simulator at 3.9 ms): then the
+  // trajectory is resampled at the controller's pace, linearly between the planner's points, so
+  // that the controller never runs out of setpoints. Sampled at a step h below the cycle T, a
+  // trajectory within the limits stays within them (second differences <= a T h, first <= v h).
+  // A controller slower than the cycle gets every planner point once: it falls behind the
+  // planner's clock instead of being driven above its limits.
+  double tau_of(std::uint64_t ipoc) const {
+    const double n = static_cast<double>(static_cast<std::int64_t>(ipoc - tau_ipoc_)) / static_cast<double>(increment_);
+    return tau_t_ + n * step_;
+  }
+
+  // The step tau may take: the controller's period measured from the arrivals of the last (up to
+  // 512) datagrams when it is shorter than the cycle by more than the measurement's uncertainty
+  // (one cycle over the time spanned: virtual time sees the arrivals at its own ticks), made
+  // shorter by that uncertainty (a step too short only leaves the robot a little behind, one too
+  // long makes setpoints late); else the cycle.
+  void observe_period(const kuka::RsiCycleState& st, double t) {
+    if (!arrivals_.empty() && (st.session != last_.session || st.ipoc <= arrivals_.back().first)) arrivals_.clear();
+    arrivals_.emplace_back(st.ipoc, t);
+    if (arrivals_.size() > 512) arrivals_.pop_front();
+    period_step_ = cycle_;
+    if (arrivals_.size() < 16) return;
+    const double cycles = static_cast<double>(arrivals_.back().first - arrivals_.front().first) / static_cast<double>(increment_);
+    const double span = arrivals_.back().second - arrivals_.front().second;
+    if (!(cycles > 0) || !(span > 0)) return;
+    const double period = span / cycles, u = std::max(1e-3, cycle_ / span);
+    if (period < cycle_ * (1 - u)) period_step_ = std::max(period * (1 - u), 0.75 * cycle_);
+  }
+
+  // While the robot stands and the points ahead are that standing pose, the mapping may change
+  // without moving the robot: then tau takes the step observe_period allows and, when the
+  // datagrams arrive earlier than a quarter cycle before tau (setpoints would get late) or later
+  // than 1.5 cycles after it (the robot would lag), re-anchors half a cycle behind the latest
+  // arrival (virtual time sees the arrivals up to half a cycle late). In motion it never changes
+  // (a step that changed in the middle of a stroke would add to its accelerations).
+  void update_step(double t, const kuka::RsiCycleState& st) {
+    if (!map_valid_) return;
+    // The same pose to the wire precision (1e-6 rad: a tenth of the precision of 4 decimals).
+    const bool standing = st.sent_velocity.cwiseAbs().maxCoeff() * cycle_ < 1e-6 &&
+                          std::all_of(pending_.begin(), pending_.end(), [&](const auto& kv) {
+                            return (kv.second - st.sent).cwiseAbs().maxCoeff() < 1e-6;
+                          });
+    if (!standing) return;
+    const double h = period_step_;
+    const double e = t - tau_of(st.ipoc);
+    const bool off = e < -0.25 * cycle_ || e > 1.5 * cycle_;
+    if (h == step_ && !off) return;
+    tau_t_ = off ? t - 0.5 * cycle_ : tau_of(st.ipoc);
+    tau_ipoc_ = st.ipoc;
+    step_ = h;
+    if (off) ++resyncs_;
   }
 
   // ------------------------------------------------------------------------------- setpoints
@@ -296,31 +370,52 @@ class KukaRsiNode final : public Node {
     if (!map_valid_) {
       // Lock the planner's grid to the controller's: the setpoint for time t answers the
       // datagram expected at t (nearest cycle).
-      map_t0_ = t;
-      map_ipoc0_ = last_.ipoc + increment_ * static_cast<std::uint64_t>(std::max(0.0, std::round((t - last_time_) / cycle_)));
+      step_ = period_step_;
+      tau_t_ = t;
+      tau_ipoc_ = last_.ipoc + increment_ * static_cast<std::uint64_t>(std::max(0.0, std::round((t - last_time_) / step_)));
       map_valid_ = true;
       map_session_ = last_.session;
     }
-    const std::uint64_t ipoc = ipoc_for(t);
-    if (ipoc <= last_.ipoc) {
-      if (late_setpoints_++ < 5) ctx.log().warn("setpoint for {} arrived after its cycle (IPOC {} <= {})", to_string(stamp), ipoc, last_.ipoc);
+    if (t <= tau_of(last_.ipoc) + 0.5 * step_) {
+      if (late_setpoints_++ < 5)
+        ctx.log().warn("setpoint for {} arrived after its cycle (IPOC {} answered)", to_string(stamp), last_.ipoc);
       return;
     }
-    pending_[ipoc] = sp.position;
+    pending_[t] = sp.position;
     submit(ctx);
   }
 
+  // The planner's trajectory at time tau: a point of it, or between two consecutive ones.
+  std::optional<domain::JointVector> sample_at(double tau) const {
+    constexpr double kSame = 1e-7;  // s: the same grid point
+    auto it = pending_.lower_bound(tau - kSame);
+    if (it == pending_.end()) return std::nullopt;
+    if (it->first <= tau + kSame) return it->second;
+    if (it == pending_.begin()) return std::nullopt;
+    const auto prev = std::prev(it);
+    if (it->first - prev->first > 1.5 * cycle_) return std::nullopt;  // a gap in the stream
+    const double w = (tau - prev->first) / (it->first - prev->first);
+    return domain::JointVector((1 - w) * prev->second + w * it->second);
+  }
+
   void submit(NodeContext& ctx) {
-    while (!pending_.empty() && pending_.begin()->first <= last_.ipoc) pending_.erase(pending_.begin());
-    if (pending_.empty()) return;
+    if (!map_valid_) return;
+    // Keep one point before the next cycle's time (the interpolation needs it).
+    const double next = tau_of(last_.ipoc + increment_);
+    while (pending_.size() > 1 && std::next(pending_.begin())->first <= next - 1e-7) pending_.erase(pending_.begin());
+    if (pending_.empty() || pending_.rbegin()->first < next - 1e-7) return;
     kuka::SetpointSegment seg;
-    seg.first_ipoc = pending_.begin()->first;
-    std::uint64_t expect = seg.first_ipoc;
-    for (const auto& [ipoc, q] : pending_) {
-      if (ipoc != expect || seg.points.size() >= static_cast<std::size_t>(kuka::kMaxSegmentPoints)) break;
-      seg.points.push_back(q);
-      expect += increment_;
+    std::uint64_t n = last_.ipoc + increment_;
+    const double first = pending_.begin()->first;
+    if (tau_of(n) < first - 1e-7) n += increment_ * static_cast<std::uint64_t>(std::ceil((first - tau_of(n)) / step_ - 1e-6));
+    seg.first_ipoc = n;
+    while (seg.points.size() < static_cast<std::size_t>(kuka::kMaxSegmentPoints)) {
+      const std::optional<domain::JointVector> q = sample_at(tau_of(n));
+      if (!q) break;
+      seg.points.push_back(*q);
+      n += increment_;
     }
+    if (seg.points.empty()) return;
     if (escape_) escape_->reference = collision_->clearance_distance(last_.sent);
     const kuka::SubmitResult r = client_->submit_segment(seg);
     ++segments_;
@@ -364,7 +459,9 @@ class KukaRsiNode final : public Node {
       map_valid_ = false;
       pending_.clear();
     }
+    observe_period(st, t);
     if (map_valid_ && ctx.realtime()) check_drift(t, st);
+    update_step(t, st);
     last_ = st;
     last_time_ = t;
     have_state_ = true;
@@ -376,9 +473,12 @@ class KukaRsiNode final : public Node {
 
   // A real controller's clock drifts against the PC's: when the datagrams arrive consistently
   // more than 3/4 cycle away from where the locked mapping puts them, lock it again.
+  // A real controller's clock drifts against the PC's. Datagrams consistently more than 3/4 cycle
+  // earlier than tau puts them would make the setpoints late: lock the mapping again (the robot
+  // holds, the planner restarts). Later ones only mean a controller slower than the cycle: every
+  // point is still executed, and update_step re-anchors once the robot stands.
   void check_drift(double t, const kuka::RsiCycleState& st) {
-    const double expected = map_t0_ + static_cast<double>(static_cast<std::int64_t>(st.ipoc - map_ipoc0_) / static_cast<std::int64_t>(increment_)) * cycle_;
-    drift_count_ = std::abs(t - expected) > 0.75 * cycle_ ? drift_count_ + 1 : 0;
+    drift_count_ = t - tau_of(st.ipoc) < -0.75 * cycle_ ? drift_count_ + 1 : 0;
     if (drift_count_ >= 25) {
       map_valid_ = false;
       pending_.clear();
@@ -399,6 +499,7 @@ class KukaRsiNode final : public Node {
       const bool bad = e.kind == kuka::RsiEventKind::kSegmentRefused || e.kind == kuka::RsiEventKind::kCommandRefused ||
                        e.kind == kuka::RsiEventKind::kUnknownSender || e.kind == kuka::RsiEventKind::kMalformedDatagram ||
                        e.kind == kuka::RsiEventKind::kControllerReportedLate;
+      if (e.kind == kuka::RsiEventKind::kAsposTracking) ctx.log().info("RSI: {}", e.message);
       if (bad && logged_++ < 50) ctx.log().warn("RSI {}: {}", kuka::to_string(e.kind), e.message);
       if (!publish) continue;
       Time stamp = ctx.now();
@@ -432,10 +533,11 @@ class KukaRsiNode final : public Node {
   msg::RobotState last_msg_;
   Time last_stamp_{}, last_event_{};
   bool map_valid_ = false;
-  double map_t0_ = 0;
-  std::uint64_t map_ipoc0_ = 0, map_session_ = 0;
+  double tau_t_ = 0, step_ = 0.004, period_step_ = 0.004;
+  std::uint64_t tau_ipoc_ = 0, map_session_ = 0;
   int drift_count_ = 0;
-  std::map<std::uint64_t, domain::JointVector> pending_;
+  std::deque<std::pair<std::uint64_t, double>> arrivals_;  // (IPOC, run-clock time) of recent datagrams
+  std::map<double, domain::JointVector> pending_;          // the planner's points by time
 
   std::int64_t setpoints_ = 0, late_setpoints_ = 0, segments_ = 0, no_session_ = 0, resyncs_ = 0, states_ = 0,
                ignored_targets_ = 0, wait_timeouts_ = 0, logged_ = 0;
