@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstdio>
 #include <cmath>
 #include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
@@ -373,8 +374,10 @@ BoardDetection detect_board(const cv::Mat& image, const BoardSpec& spec, const B
         const cv::Scalar sharp = cv::estimateChessboardSharpness(grey, pattern, corners);
         out.edge_width_px = sharp[0];
         if (!(sharp[0] <= options.max_edge_width_px)) {
-          out.reason = "blurred: chessboard edges " + std::to_string(sharp[0]).substr(0, 4) + " px wide, limit " +
-                       std::to_string(options.max_edge_width_px).substr(0, 4) + " px";
+          char text[128];
+          std::snprintf(text, sizeof text, "blurred: chessboard edges %.1f px wide, limit %.1f px", sharp[0],
+                        options.max_edge_width_px);
+          out.reason = text;
           return out;
         }
       }
