@@ -84,6 +84,16 @@ TEST(CalibrateCommand, UsageAndFileErrors) {
   EXPECT_THAT(err, HasSubstr("unknown option '--bogus'"));
   EXPECT_EQ(run({"--images", "a", "--output", "b", "--grid", "4by11"}, &out, &err), 2);
   EXPECT_THAT(err, HasSubstr("--grid: expected COLSxROWS"));
+  EXPECT_EQ(run({"--images", "a", "--output", "b", "--board", "chessboard:9y6:0.025"}, &out, &err), 2);
+  EXPECT_THAT(err, HasSubstr("--board: board spec 'chessboard:9y6:0.025': field 2 (COLSxROWS)"));
+  EXPECT_EQ(run({"--images", "a", "--output", "b", "--board", "charuco:8x6:0.04:0.03:DICT_X"}, &out, &err), 2);
+  EXPECT_THAT(err, HasSubstr("field 5 (DICTIONARY)"));
+  EXPECT_EQ(run({"--images", "a", "--output", "b", "--board", "chessboard:9x6:0.025", "--grid", "4x11"}, &out, &err), 2);
+  EXPECT_THAT(err, HasSubstr("--grid and --spacing describe the circle grid"));
+  EXPECT_EQ(run({"--images", "a", "--output", "b", "--cameras", "left,,right"}, &out, &err), 2);
+  EXPECT_THAT(err, HasSubstr("--cameras: empty camera id"));
+  EXPECT_EQ(run({"--images", "a", "--output", "b", "--min-points", "2"}, &out, &err), 2);
+  EXPECT_THAT(err, HasSubstr("--min-points: expected an integer >= 4"));
   EXPECT_EQ(run({"--images", "a", "--output", "b", "--board-pose", "v:1,2,3"}, &out, &err), 2);
   EXPECT_THAT(err, HasSubstr("expected 6 numbers"));
   EXPECT_EQ(run({"--images", "a", "--output"}, &out, &err), 2);
