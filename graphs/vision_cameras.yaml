@@ -39,7 +39,10 @@ nodes:
     params: {inputs: [cam0, cam1, cam2, cam3], tolerance: 0.001, min_inputs: 2, timeout: 0.05}
   triangulate:
     type: vision/Triangulation
-    params: {rig: vision_rig.yaml, method: iterative, max_reprojection_error: 3.0, min_cameras: 2}
+    # The fixed 3 px gate without refinement: the settings the committed results/sim_vision*.md
+    # were measured with (the node's default is the chi-square gate with estimated noise and the
+    # refinement; docs/vision-geometry.md compares them).
+    params: {rig: vision_rig.yaml, method: iterative, gate: pixels, max_reprojection_error: 3.0, refine: false, min_cameras: 2}
   tag: {type: vision/FlightFromTruth}
 edges:
   - {from: world.truth, to: cam0.truth}

@@ -461,8 +461,10 @@ TEST(PixelNoiseEstimator, RecoversPerCameraNoiseOnline) {
     for (auto& o : obs) o.pixel += truth[o.camera] * Eigen::Vector2d(n(rng), n(rng));
     est.add(tri.triangulate(obs, est.sigmas()));
   }
+  // Within 8 %, but the camera 4 to 8 times less noisy than the others (its residual is
+  // mostly theirs) within 25 %.
   for (std::size_t c = 0; c < 4; ++c) {
-    EXPECT_NEAR(est.sigma(c), truth[c], 0.08 * truth[c]) << c;
+    EXPECT_NEAR(est.sigma(c), truth[c], (c == 0 ? 0.25 : 0.08) * truth[c]) << c;
     EXPECT_GT(est.samples(c), 5000u) << c;
   }
   EXPECT_EQ(est.sigma(4), 1.0);  // never observed: the prior

@@ -101,7 +101,8 @@ TEST(Triangulation, FourPixelCamerasGiveTheBallWithinMillimetres) {
   for (int m = 0; m < 2; ++m) {
     const RunResult r =
         bench().run_text(pixel_graph("pixel_noise_sigma: 0.5, miss_probability: 0.05, false_detection_probability: 0.01",
-                             std::string("method: ") + (m == 0 ? "linear" : "iterative") + ", max_reprojection_error: 3"));
+                             std::string("method: ") + (m == 0 ? "linear" : "iterative") +
+                                 ", gate: pixels, max_reprojection_error: 3, refine: false"));
     ASSERT_TRUE(r.ok) << r.error;
     const Errors e = errors_against_truth();
     ASSERT_GT(e.mm.size(), 150u);
@@ -113,6 +114,69 @@ TEST(Triangulation, FourPixelCamerasGiveTheBallWithinMillimetres) {
     EXPECT_EQ(e.wrong_flight, 0);
   }
   std::printf("pixel cameras, 0.5 px: RMS linear %.3f mm, iterative %.3f mm\n", rms_by_method[0], rms_by_method[1]);
+}
+
+double quantile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+}
+
+// The same pixel cameras (0.5 px noise, 5 % misses, 1 % false detections) through the three
+// gate settings: the fixed 3 px gate, the default chi-square gate with the noise estimated
+// online (the node's default), and that with the maximum-likelihood refinement. All keep the
+// false detections out; the summary carries each camera's residual statistics.
+TEST(Triangulation, ChiSquareGateAndRefinementThroughTheNode) {
+  const char* configs[] = {"method: iterative, gate: pixels, max_reprojection_error: 3, refine: false",
+                           "method: iterative", "method: iterative, refine: true"};
+  double median[3] = {0, 0, 0};
+  for (int k = 0; k < 3; ++k) {
+    const RunResult r = bench().run_text(
+        pixel_graph("pixel_noise_sigma: 0.5, miss_probability: 0.05, false_detection_probability: 0.01", configs[k]));
+    ASSERT_TRUE(r.ok) << r.error;
+    const Errors e = errors_against_truth();
+    ASSERT_GT(e.mm.size(), 150u);
+    median[k] = quantile(e.mm, 0.5);
+    std::printf("pixel cameras, 0.5 px, %s: %zu observations, median %.3f mm, p90 %.3f mm, RMS %.3f mm, max %.2f mm\n",
+                configs[k], e.mm.size(), median[k], quantile(e.mm, 0.9), rms(e.mm), *std::max_element(e.mm.begin(), e.mm.end()));
+    EXPECT_LT(*std::max_element(e.mm.begin(), e.mm.end()), 25.0) << configs[k];
+    const Json& cams = r.summary["tri"]["cameras"];
+    std::uint64_t rejected = 0;
+    for (const char* id : {"cam0", "cam1", "cam2", "cam3"}) {
+      ASSERT_TRUE(cams.contains(id)) << id;
+      const Json& c = cams[id];
+      EXPECT_GT(c["observations"].get<int>(), 50) << id;
+      const double med = c["residual_median_px"].get<double>(), p90 = c["residual_p90_px"].get<double>();
+      EXPECT_GT(med, 0.05) << id;
+      EXPECT_GE(p90, med) << id;
+      EXPECT_LT(p90, 2.0) << id;
+      rejected += c["rejected_by_gate"].get<std::uint64_t>();
+      // The estimate (reported with the pixels gate too: pixel_noise_mode is estimated by
+      // default) finds the cameras' 0.5 px, plus what the 1 ms frame timing adds.
+      EXPECT_TRUE(c["sigma_estimated"].get<bool>());
+      EXPECT_GT(c["sigma_px"].get<double>(), 0.35) << id;
+      EXPECT_LT(c["sigma_px"].get<double>(), 1.0) << id;
+      EXPECT_GT(c["noise_samples"].get<int>(), 50) << id;
+    }
+    EXPECT_EQ(cams["overhead"]["observations"], 0);  // the overhead camera is not in this graph
+    EXPECT_GT(rejected, 0u) << configs[k];  // the false detections
+    EXPECT_EQ(rejected, r.summary["tri"]["cameras_rejected_by_gate"].get<std::uint64_t>());
+    if (k == 2) EXPECT_GT(r.summary["tri"]["refinement"]["refined"].get<int>(), 100);
+  }
+  // Equal noise: the refinement, weighted by the estimated sigmas, changes the median by a few
+  // percent at most (docs/vision-geometry.md); the chi-square gate is no worse than 3 px.
+  EXPECT_LE(median[2], median[1] * 1.03);
+  EXPECT_LE(median[1], median[0] * 1.01);
+}
+
+TEST(Triangulation, PixelNoiseNeedsOneValueOrOnePerCamera) {
+  const RunResult r = bench().run_text(pixel_graph("", "pixel_noise: [1, 2]"));
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("pixel_noise: 2 values"), std::string::npos) << r.error;
+  const RunResult ok = bench().run_text(
+      pixel_graph("frames: 200", "pixel_noise: [0.5, 0.5, 0.5, 0.5, 2], pixel_noise_mode: configured, gate: chi_square"));
+  ASSERT_TRUE(ok.ok) << ok.error;
+  EXPECT_EQ(ok.summary["tri"]["cameras"]["overhead"]["sigma_px"], 2.0);
+  EXPECT_EQ(ok.summary["tri"]["cameras"]["cam0"]["sigma_px"], 0.5);
 }
 
 TEST(Triangulation, ExactPixelsFromACsvGiveThePointsBack) {

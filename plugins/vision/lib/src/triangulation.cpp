@@ -557,17 +557,23 @@ TriangulationResult Triangulator::triangulate(std::span<const PixelObservation> 
 }
 
 PixelNoiseEstimator::PixelNoiseEstimator(std::size_t cameras, double prior_px, int window, int min_samples)
-    : prior_(prior_px) {
+    : PixelNoiseEstimator(std::vector<double>(cameras, prior_px), window, min_samples) {
   if (!(prior_px > 0) || !std::isfinite(prior_px)) throw std::invalid_argument("PixelNoiseEstimator: prior must be finite and > 0");
+}
+
+PixelNoiseEstimator::PixelNoiseEstimator(std::vector<double> priors_px, int window, int min_samples)
+    : prior_(std::move(priors_px)) {
+  for (double p : prior_)
+    if (!(p > 0) || !std::isfinite(p)) throw std::invalid_argument("PixelNoiseEstimator: prior must be finite and > 0");
   if (window < 1) throw std::invalid_argument("PixelNoiseEstimator: window must be >= 1");
   if (min_samples < 1) throw std::invalid_argument("PixelNoiseEstimator: min_samples must be >= 1");
   decay_ = 1.0 - 1.0 / static_cast<double>(window);
   min_samples_ = static_cast<std::size_t>(min_samples);
-  const auto n = static_cast<Eigen::Index>(cameras);
+  const auto n = static_cast<Eigen::Index>(prior_.size());
   coef_ = Eigen::MatrixXd::Zero(n, n);
   err2_ = Eigen::VectorXd::Zero(n);
-  count_.assign(cameras, 0);
-  sigma_.assign(cameras, prior_px);
+  count_.assign(prior_.size(), 0);
+  sigma_ = prior_;
 }
 
 void PixelNoiseEstimator::add(const TriangulationResult& result) {
@@ -588,15 +594,15 @@ void PixelNoiseEstimator::add(const TriangulationResult& result) {
   const Eigen::Vector3d step = normal_inv * (j.transpose() * r);  // to the unweighted point
   const Eigen::MatrixXd m = Eigen::MatrixXd::Identity(2 * n, 2 * n) - j * normal_inv * j.transpose();
   const Eigen::VectorXd ru = r - j * step;
-  constexpr double kCap = 9.0;
+  constexpr double kCapUsed = 9.0, kCapDropped = 4.0;
   auto sigma2 = [&](std::size_t cam) { return sigma_[cam] * sigma_[cam]; };
   // One equation: camera cj's squared residual and its coefficients over the used cameras.
-  auto enter = [&](Eigen::Index cj, double err2, const Eigen::VectorXd& coef_used, double own) {
+  auto enter = [&](Eigen::Index cj, double err2, const Eigen::VectorXd& coef_used, double own, double cap) {
     double expected = own * sigma2(static_cast<std::size_t>(cj));
     for (Eigen::Index b = 0; b < n; ++b)
       expected += coef_used(b) * sigma2(result.residuals[static_cast<std::size_t>(b)].camera);
     coef_.row(cj) *= decay_;
-    err2_(cj) = decay_ * err2_(cj) + std::min(err2, kCap * expected);
+    err2_(cj) = decay_ * err2_(cj) + std::min(err2, cap * expected);
     coef_(cj, cj) += own;
     for (Eigen::Index b = 0; b < n; ++b)
       coef_(cj, static_cast<Eigen::Index>(result.residuals[static_cast<std::size_t>(b)].camera)) += coef_used(b);
@@ -606,14 +612,14 @@ void PixelNoiseEstimator::add(const TriangulationResult& result) {
   for (Eigen::Index a = 0; a < n; ++a) {
     for (Eigen::Index b = 0; b < n; ++b) coef_used(b) = m.block<2, 2>(2 * a, 2 * b).squaredNorm();
     enter(static_cast<Eigen::Index>(result.residuals[static_cast<std::size_t>(a)].camera), ru.segment<2>(2 * a).squaredNorm(),
-          coef_used, 0.0);
+          coef_used, 0.0, kCapUsed);
   }
   for (const auto& rej : result.rejected_residuals) {
     if (rej.camera >= count_.size() || !std::isfinite(rej.error_px) || !rej.jacobian.allFinite()) continue;
     const Eigen::Matrix<double, 2, 3> g = rej.jacobian * normal_inv;
     for (Eigen::Index b = 0; b < n; ++b) coef_used(b) = (g * j.middleRows<2>(2 * b).transpose()).squaredNorm();
     const Eigen::Vector2d rk = rej.residual_px - rej.jacobian * step;
-    enter(static_cast<Eigen::Index>(rej.camera), rk.squaredNorm(), coef_used, 2.0);
+    enter(static_cast<Eigen::Index>(rej.camera), rk.squaredNorm(), coef_used, 2.0, kCapDropped);
   }
   solve();
 }
@@ -627,30 +633,38 @@ void PixelNoiseEstimator::solve() {
   const auto k = static_cast<Eigen::Index>(unknown.size());
   Eigen::MatrixXd a(k, k);
   Eigen::VectorXd rhs(k);
-  const double prior2 = prior_ * prior_;
+  double prior_mean2 = 0;
   for (Eigen::Index p = 0; p < k; ++p) {
-    rhs(p) = err2_(unknown[static_cast<std::size_t>(p)]);
+    const auto u = unknown[static_cast<std::size_t>(p)];
+    rhs(p) = err2_(u);
     for (Eigen::Index q = 0; q < coef_.cols(); ++q) {
       const auto it = std::find(unknown.begin(), unknown.end(), q);
-      if (it == unknown.end()) rhs(p) -= coef_(unknown[static_cast<std::size_t>(p)], q) * prior2;
+      if (it == unknown.end()) rhs(p) -= coef_(u, q) * prior_[static_cast<std::size_t>(q)] * prior_[static_cast<std::size_t>(q)];
     }
-    for (Eigen::Index q = 0; q < k; ++q) a(p, q) = coef_(unknown[static_cast<std::size_t>(p)], unknown[static_cast<std::size_t>(q)]);
+    for (Eigen::Index q = 0; q < k; ++q) a(p, q) = coef_(u, unknown[static_cast<std::size_t>(q)]);
+    prior_mean2 += prior_[static_cast<std::size_t>(u)] * prior_[static_cast<std::size_t>(u)] / static_cast<double>(k);
   }
-  // Two cameras alone (or any set seen only together in pairs) cannot tell their noises apart:
-  // the equations then determine only a combination. A weak pull towards the pooled variance
-  // (all equations with one common sigma) fixes the directions the data leave open and moves
-  // the others by about 1e-3 relative.
-  const double pooled = a.sum() > 0 ? std::max(rhs.sum() / a.sum(), 0.0) : prior2;
+  // Two cameras alone (or any set seen only together in pairs, or from similar directions)
+  // cannot tell their noises apart well: the equations then determine a combination and leave
+  // the split noisy. A pull towards the pooled variance (all equations with one common sigma)
+  // fixes the directions the data leave open; it weakens as samples accumulate (relative weight
+  // 5 / samples of the least-observed camera, at least 1e-4), so unequal noises still come out.
+  const double pooled = a.sum() > 0 ? std::max(rhs.sum() / a.sum(), 0.0) : prior_mean2;
   const Eigen::MatrixXd ata = a.transpose() * a;
-  const double mu = 1e-3 * ata.trace() / static_cast<double>(k);
-  const Eigen::MatrixXd lhs = ata + mu * Eigen::MatrixXd::Identity(k, k);
-  const Eigen::VectorXd b = a.transpose() * rhs + mu * pooled * Eigen::VectorXd::Ones(k);
+  std::size_t fewest = std::numeric_limits<std::size_t>::max();
+  for (const auto u : unknown) fewest = std::min(fewest, count_[static_cast<std::size_t>(u)]);
+  const double n_eff = std::min(static_cast<double>(fewest), 1.0 / (1.0 - decay_));
+  const double lambda = std::max(1e-4, 5.0 / std::max(n_eff, 1.0));
+  const Eigen::VectorXd mu = lambda * ata.diagonal();  // each camera pulled relative to its own information
+  const Eigen::MatrixXd lhs = ata + Eigen::MatrixXd(mu.asDiagonal());
+  const Eigen::VectorXd b = a.transpose() * rhs + pooled * mu;
   const Eigen::VectorXd s2 = lhs.ldlt().solve(b);
   if (!s2.allFinite()) return;
-  const double floor2 = 1e-6 * prior2;  // exact detections would give 0: keep the gate usable
   for (Eigen::Index p = 0; p < k; ++p) {
+    const auto u = static_cast<std::size_t>(unknown[static_cast<std::size_t>(p)]);
+    const double floor2 = 1e-6 * prior_[u] * prior_[u];  // exact detections would give 0: keep the gate usable
     // A non-positive solution is noise of a young estimate: keep the previous value.
-    if (s2(p) > 0) sigma_[static_cast<std::size_t>(unknown[static_cast<std::size_t>(p)])] = std::sqrt(std::max(s2(p), floor2));
+    if (s2(p) > 0) sigma_[u] = std::sqrt(std::max(s2(p), floor2));
   }
 }
 

@@ -202,11 +202,19 @@ class Triangulator {
 // H = J (J^T J)^-1 J^T (J: the stacked Jacobians of the reprojection), whose expectation obeys
 // E|r_u,j|^2 = sum_i sigma_i^2 |(I - H)_ji|_F^2; a camera the gate dropped gives its residual to
 // that point, E|r_k|^2 = 2 sigma_k^2 + sum_i sigma_i^2 |J_k (J^T J)^-1 J_i^T|_F^2. Each sample is
-// capped at 9 times its expectation under the current estimate (a wrong blob moves a camera's
-// estimate by a bounded amount; the cap removes well under 1 % of the mean of a correct one).
+// capped at 9 (a used camera) or 4 (a dropped one) times its expectation under the current
+// estimate: a wrong blob moves a camera's estimate by a bounded amount, the cap removes well
+// under 1 % of the mean of a correct used camera, and a dropped camera's capped samples still
+// pull an underestimated sigma up.
 // The equations are accumulated per camera with exponential forgetting (weight 1 - 1/window per
-// new sample of that camera) and solved for the sigma_i^2 after every sample. Unbiased for any
-// geometry and mix of noises, and independent of the weights the triangulator used. Dropped
+// new sample of that camera) and solved for the sigma_i^2 after every sample, with a pull
+// towards the pooled (common) variance that fades as samples accumulate (cameras seen only
+// in pairs or from similar directions are otherwise hard to tell apart). The equations are
+// unbiased (to first order) for any geometry and mix of noises and independent of the weights
+// the triangulator used (the simpler E|r_j|^2 = (2 - leverage) sigma_j^2 holds only with the
+// true weights, and fed back it is unstable: a camera given too much weight looks ever less
+// noisy); a camera much less noisy than those it is seen with is estimated with a large spread,
+// because its residual is mostly theirs (docs/vision-geometry.md has the figures). Dropped
 // cameras must take part: a camera whose sigma was underestimated is dropped ever more often,
 // and from accepted points alone it could never recover. Until a camera has min_samples samples
 // its sigma is the prior. Not thread-safe; one per stream of points. Cost: O(n^3) per sample in
@@ -215,6 +223,8 @@ class PixelNoiseEstimator {
  public:
   // Throws std::invalid_argument for prior_px <= 0 or non-finite, window < 1, min_samples < 1.
   PixelNoiseEstimator(std::size_t cameras, double prior_px, int window = 2000, int min_samples = 30);
+  // One prior per camera (each finite and > 0).
+  PixelNoiseEstimator(std::vector<double> priors_px, int window = 2000, int min_samples = 30);
   void add(const TriangulationResult& result);  // ignored unless result.ok()
   double sigma(std::size_t camera) const { return sigma_[camera]; }
   std::span<const double> sigmas() const { return sigma_; }
@@ -222,7 +232,8 @@ class PixelNoiseEstimator {
 
  private:
   void solve();
-  double prior_, decay_;
+  std::vector<double> prior_;
+  double decay_;
   std::size_t min_samples_;
   Eigen::MatrixXd coef_;
   Eigen::VectorXd err2_;
