@@ -150,6 +150,8 @@ TEST(Triangulation, ChiSquareGateAndRefinementThroughTheNode) {
       EXPECT_GE(p90, med) << id;
       EXPECT_LT(p90, 2.0) << id;
       rejected += c["rejected_by_gate"].get<std::uint64_t>();
+      std::printf("  %s: %d observations, residual median %.3f px, p90 %.3f px, dropped %d, sigma %.3f px\n", id,
+                  c["observations"].get<int>(), med, p90, c["rejected_by_gate"].get<int>(), c["sigma_px"].get<double>());
       // The estimate (reported with the pixels gate too: pixel_noise_mode is estimated by
       // default) finds the cameras' 0.5 px, plus what the 1 ms frame timing adds.
       EXPECT_TRUE(c["sigma_estimated"].get<bool>());
