@@ -81,8 +81,10 @@ Json graph_file_schema() {
   Json settings = {
       {"type", {"object", "null"}},
       {"description",
-       "How the graph runs. In an extending file each setting overrides the base's; ~ restores the default."},
-      {"additionalProperties", false},
+       "How the graph runs. In an extending file each setting overrides the base's; ~ restores the default. "
+       "Any other key is a shared parameter group of the graph's node types (settings.table: {net_height: 0}), "
+       "checked by the validator against the types that declare it."},
+      {"additionalProperties", {{"type", {"object", "null"}}}},
       {"properties",
        {{"clock",
          {{"enum", {"virtual", "realtime", nullptr}},

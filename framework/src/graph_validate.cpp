@@ -130,10 +130,55 @@ class Validator {
 
   // ---- settings -------------------------------------------------------------------------------
 
+  // The shared parameter groups (NodeSpec::shared_params) of the graph's node types, each with the
+  // first node type that declares it. Two types that declare one group differently are an error:
+  // settings.<group> would mean different things to them.
+  void collect_shared_groups() {
+    for (const auto& entry : doc_.nodes) {
+      const YNode* type = entry.body && entry.body->is_mapping() ? entry.body->find("type") : nullptr;
+      if (!type || !type->is_scalar()) continue;
+      const NodeFactory* f = types_.find(type->text);
+      if (!f) continue;
+      for (const auto& g : f->spec().shared_groups()) {
+        auto [it, fresh] = shared_groups_.try_emplace(g, &f->spec());
+        if (fresh || it->second->type() == f->spec().type()) continue;
+        if (group_json(*it->second, g) != group_json(f->spec(), g) && reported_groups_.insert(g).second)
+          diags_.error(type->loc, fmt::format("node types {} and {} declare the shared parameter group {} "
+                                              "differently (rebuild both plugins against one definition)",
+                                              it->second->type(), f->spec().type(), quote(g)));
+      }
+    }
+  }
+  static Json group_json(const NodeSpec& spec, const std::string& group) {
+    Json j = Json::array();
+    for (const auto& p : spec.params())
+      if (spec.shared_group_of(p.name()) == group) j.push_back(p.to_json());
+    return j;
+  }
+
   void check_settings() {
     const YNode& s = *doc_.settings;
     if (!s.is_mapping()) return;  // phase 1 reported it
-    unknown_keys(s, settings_keys(), "settings");
+    collect_shared_groups();
+    std::vector<std::string> known = settings_keys();
+    for (const auto& [g, spec] : shared_groups_) known.push_back(g);
+    unknown_keys(s, known, "settings");
+    for (const auto& [g, spec] : shared_groups_) {
+      const YNode* v = s.find(g);
+      if (!v || v->is_null()) continue;
+      if (!v->is_mapping()) {
+        diags_.error(v->loc, fmt::format("settings.{} is a mapping of the group's parameters, not {}", g,
+                                         describe_value(*v)));
+        continue;
+      }
+      std::vector<std::string> names;
+      for (const auto& p : spec->params())
+        if (spec->shared_group_of(p.name()) == g) names.push_back(p.name().substr(g.size() + 1));
+      for (const auto& [k, val] : v->entries)
+        if (!contains(names, k->text))
+          diags_.error(k->loc, fmt::format("settings.{} has no parameter {} (read by {}){}", g, quote(k->text),
+                                           spec->type(), suggest(k->text, names)));
+    }
     GraphSettings& out = settings_;
     if (const YNode* v = s.find("clock"); v && !v->is_null()) {
       if (v->is_scalar() && v->text == "virtual")
@@ -299,6 +344,15 @@ class Validator {
     for (const ParamSpec& ps : spec.params()) {
       const YNode* v = params ? params->find(ps.name()) : nullptr;
       if (v && v->is_null()) v = nullptr;  // ~ means "not set": the default applies
+      bool from_settings = false;
+      if (!v) {
+        v = shared_setting(spec, ps.name());
+        from_settings = v != nullptr;
+      }
+      if (from_settings && !reported_settings_.insert(ps.name()).second && settings_failed_.count(ps.name())) {
+        ok = false;  // the bad setting was reported with the first node that reads it
+        continue;
+      }
       if (!v) {
         if (ps.is_required() || !ps.default_value()) {
           std::string what = std::string(to_string(ps.type()));
@@ -321,6 +375,7 @@ class Validator {
       }
       auto value = convert(ns, ps, *v);
       if (!value) {
+        if (from_settings) settings_failed_.insert(ps.name());
         ok = false;
         continue;
       }
@@ -331,11 +386,20 @@ class Validator {
           if (auto c = closest(std::get<std::string>(*value), ps.choices())) msg += "; did you mean '" + *c + "'?";
         }
         diags_.error(element_at_fault(ps, *value, *v), msg);
+        if (from_settings) settings_failed_.insert(ps.name());
         ok = false;
         continue;
       }
       ns.params_doc[ps.name()] = param_value_to_json(*value);
       ns.params.set(ps.name(), std::move(*value));
+    }
+    if (ok) {
+      try {
+        spec.check_rules(ns.params);
+      } catch (const std::exception& e) {
+        diags_.error(params_loc, fmt::format("{}: {}", ns.label(), e.what()));
+        ok = false;
+      }
     }
     ns.params_ok = ok;
     if (!ok) ns.troubled = true;
@@ -357,6 +421,16 @@ class Validator {
     if (params)
       for (const auto& [k, v] : params->entries)
         if (!ns.params_doc.contains(k->text)) ns.params_doc[k->text] = yaml_to_json(*v);
+  }
+
+  // settings.<group>.<name> for a parameter "<group>.<name>" of a shared group, when the graph sets it.
+  const YNode* shared_setting(const NodeSpec& spec, const std::string& param) const {
+    const std::string g = spec.shared_group_of(param);
+    if (g.empty() || !doc_.settings || !doc_.settings->is_mapping()) return nullptr;
+    const YNode* group = doc_.settings->find(g);
+    if (!group || !group->is_mapping()) return nullptr;
+    const YNode* v = group->find(param.substr(g.size() + 1));
+    return v && !v->is_null() ? v : nullptr;
   }
 
   // Where a failed check of a list of numbers points: the first element out of bounds, else the list.
@@ -866,6 +940,9 @@ class Validator {
   const NodeTypeRegistry& types_;
   Diags diags_;
   GraphSettings settings_;
+  std::map<std::string, const NodeSpec*> shared_groups_;  // group -> the first node type declaring it
+  std::set<std::string> reported_groups_;                 // groups whose conflict was reported
+  std::set<std::string> reported_settings_, settings_failed_;  // "<group>.<name>" read / found bad
   std::vector<NodeState> nodes_;
   std::map<std::string, int> node_index_;
   std::vector<EdgeState> edges_;

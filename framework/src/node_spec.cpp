@@ -27,9 +27,33 @@ NodeSpec& NodeSpec::param(ParamSpec p) {
   params_.push_back(std::move(p));
   return *this;
 }
+NodeSpec& NodeSpec::shared_params(const std::string& group, const std::vector<ParamSpec>& params) {
+  if (group.empty() || group.find('.') != std::string::npos)
+    throw std::logic_error("node type '" + type_ + "': a shared parameter group is one name without dots");
+  for (const auto& g : shared_groups_)
+    if (g == group) throw std::logic_error("node type '" + type_ + "' declares shared group '" + group + "' twice");
+  shared_groups_.push_back(group);
+  for (ParamSpec p : params) {
+    p.rename(group + "." + p.name());
+    param(std::move(p));
+  }
+  return *this;
+}
+std::string NodeSpec::shared_group_of(std::string_view param) const {
+  for (const auto& g : shared_groups_)
+    if (param.size() > g.size() + 1 && param.substr(0, g.size()) == g && param[g.size()] == '.') return g;
+  return {};
+}
 NodeSpec& NodeSpec::doc(std::string text) {
   doc_ = std::move(text);
   return *this;
+}
+NodeSpec& NodeSpec::rule(ParamRule fn) {
+  rules_.push_back(std::move(fn));
+  return *this;
+}
+void NodeSpec::check_rules(const Params& params) const {
+  for (const auto& r : rules_) r(params);
 }
 NodeSpec& NodeSpec::dynamic_ports(DynamicPorts fn) {
   dynamic_ports_ = std::move(fn);
@@ -67,6 +91,7 @@ Json NodeSpec::to_json() const {
   for (const auto& p : outputs_) j["outputs"].push_back(p.to_json());
   j["params"] = Json::array();
   for (const auto& p : params_) j["params"].push_back(p.to_json());
+  j["shared_groups"] = shared_groups_;
   return j;
 }
 

@@ -85,6 +85,10 @@ struct PortSpec {
 class NodeSpec;
 // Ports that depend on parameter values (a synchroniser's inputs, a replay's recorded topics).
 using DynamicPorts = std::function<void(const Params&, NodeSpec&)>;
+// A rule over several parameters (a < b, a choice that needs another parameter set). Throws
+// std::invalid_argument with a message that names the parameters; the validator reports it with the
+// node's name and location, so configure() never has to.
+using ParamRule = std::function<void(const Params&)>;
 
 class NodeSpec {
  public:
@@ -104,8 +108,15 @@ class NodeSpec {
   NodeSpec& add_input(PortSpec port);
   NodeSpec& add_output(PortSpec port);
   NodeSpec& param(ParamSpec p);
+  // A group of parameters that a graph sets once for all of its nodes: each parameter is declared
+  // here as "<group>.<name>" and takes its value from the node's own params.<group>.<name>, else
+  // from settings.<group>.<name>, else its default. Every node type that declares the same group
+  // must declare it identically (the validator refuses a graph where two differ), so share one
+  // definition function per group.
+  NodeSpec& shared_params(const std::string& group, const std::vector<ParamSpec>& params);
   NodeSpec& doc(std::string text);          // longer description (markdown)
   NodeSpec& dynamic_ports(DynamicPorts fn);
+  NodeSpec& rule(ParamRule fn);             // checked by validation once every parameter is valid
 
   const std::string& type() const { return type_; }
   const std::string& summary() const { return summary_; }
@@ -114,9 +125,14 @@ class NodeSpec {
   const std::vector<PortSpec>& outputs() const { return outputs_; }
   const std::vector<ParamSpec>& params() const { return params_; }
   const ParamSpec* find_param(std::string_view name) const;
+  const std::vector<std::string>& shared_groups() const { return shared_groups_; }
+  // The group a parameter was declared in by shared_params(), or empty.
+  std::string shared_group_of(std::string_view param) const;
   const PortSpec* find_input(std::string_view name) const;
   const PortSpec* find_output(std::string_view name) const;
   bool has_dynamic_ports() const { return static_cast<bool>(dynamic_ports_); }
+  // Runs every rule(); throws the first rule's std::invalid_argument.
+  void check_rules(const Params& params) const;
   // The spec with its dynamic ports added for these parameter values (throws on bad values).
   NodeSpec resolved(const Params& params) const;
   Json to_json() const;
@@ -125,6 +141,8 @@ class NodeSpec {
   std::string type_, summary_, doc_;
   std::vector<PortSpec> inputs_, outputs_;
   std::vector<ParamSpec> params_;
+  std::vector<std::string> shared_groups_;
+  std::vector<ParamRule> rules_;
   DynamicPorts dynamic_ports_;
 };
 

@@ -48,6 +48,8 @@ class ParamSpec {
   ParamSpec& positive();                   // numbers: > 0
 
   const std::string& name() const { return name_; }
+  // For NodeSpec::shared_params, which declares "<group>.<name>".
+  void rename(std::string name) { name_ = std::move(name); }
   ParamType type() const { return type_; }
   const std::string& doc_text() const { return doc_; }
   const std::string& unit_text() const { return unit_; }
