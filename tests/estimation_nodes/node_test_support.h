@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "../framework/graph_builder.h"
@@ -132,9 +133,11 @@ struct SyntheticFlight {
 
 inline SyntheticFlight synthetic_flight(const domain::BallState& start, double noise, std::uint64_t seed,
                                         double rate = 150.0, std::int64_t flight = -1,
-                                        const domain::BallFlightModel& model = domain::BallFlightModel()) {
+                                        const domain::BallFlightModel& model = domain::BallFlightModel(),
+                                        const domain::TableGeometry& table = {}) {
   SyntheticFlight f;
   domain::PredictionOptions po;
+  po.table = table;
   po.step = 1e-4;
   po.max_duration = 3.0;
   f.truth = domain::predict_to_plane(model, start, po);

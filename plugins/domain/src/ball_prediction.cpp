@@ -70,7 +70,8 @@ BallPrediction predict_to_plane(const BallFlightModel& model, const BallState& s
   BallPrediction out;
   out.final_state = start;
   const TableGeometry& table = options.table;
-  const double r = model.radius();
+  // The ball's centre at contact: one radius above the surface.
+  const double contact_z = model.radius() + table.surface_z;
   const double plane = options.plane_x;
   const double h = options.step;
   const Integrator integ = options.integrator;
@@ -81,7 +82,7 @@ BallPrediction predict_to_plane(const BallFlightModel& model, const BallState& s
     out.final_state = BallState{};
     return out;
   }
-  if (start.position.z() < r - 1e-9) {
+  if (start.position.z() < contact_z - 1e-9) {
     if (table.on_table(start.position.x(), start.position.y())) {
       out.status = PredictionStatus::kInvalidState;
       out.message = "start position " + fmt_point(start.position) +
@@ -128,7 +129,7 @@ BallPrediction predict_to_plane(const BallFlightModel& model, const BallState& s
     return b;
   };
   const double kd = model.k_d(), km = model.k_m(), g = model.gravity();
-  const double net_lo = table.net_x - r, net_hi = table.net_x + r;
+  const double net_lo = table.net_x - model.radius(), net_hi = table.net_x + model.radius();
   const double t_end = start.t + options.max_duration;
   double q = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];  // carried squared speed
   int since_anchor = 0;
@@ -157,10 +158,11 @@ BallPrediction predict_to_plane(const BallFlightModel& model, const BallState& s
     // Candidate events inside this step, as fractions of the step.
     constexpr double kNone = 2.0;
     double f_contact = kNone, f_plane = kNone, f_net = kNone;
-    if (pn[2] < r && p[2] >= r && pn[2] < p[2]) f_contact = (p[2] - r) / (p[2] - pn[2]);
+    if (pn[2] < contact_z && p[2] >= contact_z && pn[2] < p[2]) f_contact = (p[2] - contact_z) / (p[2] - pn[2]);
     if (pn[0] <= plane) f_plane = (p[0] - plane) / (p[0] - pn[0]);
     if (std::min(p[0], pn[0]) <= net_hi && std::max(p[0], pn[0]) >= net_lo &&
-        table.segment_hits_net(Eigen::Vector3d(p[0], p[1], p[2]), Eigen::Vector3d(pn[0], pn[1], pn[2]), r)) {
+        table.segment_hits_net(Eigen::Vector3d(p[0], p[1], p[2]), Eigen::Vector3d(pn[0], pn[1], pn[2]),
+                               model.radius())) {
       const double dx = p[0] - pn[0];
       f_net = std::abs(dx) > 1e-12 ? std::clamp((p[0] - net_hi) / dx, 0.0, 1.0) : 0.0;
     }
@@ -202,8 +204,8 @@ BallPrediction predict_to_plane(const BallFlightModel& model, const BallState& s
       return out;
     }
     // Table contact (or landing beside the table).
-    BallState c = step_to_coordinate(model, s, f_contact * dt, 2, r, integ);
-    c.position.z() = r;
+    BallState c = step_to_coordinate(model, s, f_contact * dt, 2, contact_z, integ);
+    c.position.z() = contact_z;
     if (!table.on_table(c.position.x(), c.position.y())) {
       out.status = PredictionStatus::kMissesTable;
       out.message = "ball comes down beside the table at t = " + fmt_num(c.t) + " s at " +

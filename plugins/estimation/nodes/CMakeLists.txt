@@ -6,5 +6,5 @@ add_subdirectory(contact)
 file(GLOB _estimation_node_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 topspin_add_plugin(estimation
   SOURCES ${_estimation_node_sources}
-  LIBRARIES topspin_estimation_lib topspin_friction_bounce topspin_messages)
+  LIBRARIES topspin_estimation_lib topspin_friction_bounce topspin_messages topspin_domain_params)
 target_compile_options(topspin_plugin_estimation PRIVATE -Wall -Wextra)

@@ -76,6 +76,7 @@ class CurveFitNode final : public EstimatorNode {
     o.bounce_velocity_factor = v3("bounce_velocity_factor");
     o.bounce_curvature_factor = v3("bounce_curvature_factor");
     o.plane_x = p.real("plane_x");
+    o.table = domain_params::table_from_params(p);
     o.max_duration = p.real("max_duration");
     o.sample_interval = p.real("sample_interval");
     o.bounce = bounce_from_params(p);

@@ -123,6 +123,7 @@ void add_segmenter_params(NodeSpec& spec) {
                  .doc("Flight segmentation: smallest |v_x| on both sides of a direction reversal (racket hit)."))
       .param(ParamSpec::real("segment_table_margin", d.table_margin).unit("m").range(0, 1)
                  .doc("Flight segmentation: margin around the table within which a bounce is accepted."));
+  domain_params::add_table_params(spec);
 }
 
 FlightSegmenterOptions segmenter_from_params(const Params& p) {
@@ -133,6 +134,7 @@ FlightSegmenterOptions segmenter_from_params(const Params& p) {
   o.min_vertical_speed = p.real("segment_min_vertical_speed");
   o.reversal_min_speed = p.real("segment_reversal_min_speed");
   o.table_margin = p.real("segment_table_margin");
+  o.table = domain_params::table_from_params(p);
   return o;
 }
 
@@ -182,7 +184,7 @@ FlightBook::Step FlightBook::add(const msg::BallObservation& o, Time stamp) {
   } else if (step.segment.event == SegmentEvent::kBounce) {
     step.bounce = true;
     post_bounce_ = true;
-    if (step.segment.bounce_point.x() < domain::TableGeometry{}.net_x) bounced_on_robot_half_ = true;
+    if (step.segment.bounce_point.x() < table_.net_x) bounced_on_robot_half_ = true;
   }
   step.flight = flight_;
   step.flight_start = flight_start_;

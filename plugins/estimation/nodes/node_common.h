@@ -31,6 +31,7 @@
 #include <topspin/histogram.h>
 #include <topspin/messages.h>
 #include <topspin/node.h>
+#include <topspin/domain_params/table_params.h>
 
 #include "topspin/domain/ball_flight_id.h"
 #include "topspin/domain/ball_physics.h"
@@ -95,7 +96,7 @@ inline bool plausible_spin(const Eigen::Vector3d& w, double max_spin) { return w
 // cannot clash with a source's ids. Bounces always come from the FlightSegmenter.
 class FlightBook {
  public:
-  explicit FlightBook(const FlightSegmenterOptions& options) : segmenter_(options) {}
+  explicit FlightBook(const FlightSegmenterOptions& options) : segmenter_(options), table_(options.table) {}
   struct Step {
     SegmentInfo segment;       // the segmenter's verdict
     bool new_flight = false;   // reset everything
@@ -113,6 +114,7 @@ class FlightBook {
 
  private:
   FlightSegmenter segmenter_;
+  domain::TableGeometry table_;
   std::int64_t flight_ = -1;
   std::int64_t own_count_ = -1;
   std::int64_t last_input_id_ = -1;

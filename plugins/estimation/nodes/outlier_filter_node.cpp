@@ -66,6 +66,7 @@ class OutlierFilterNode final : public Node {
                    .doc("Normal restitution of the bounce-aware prediction."))
         .param(ParamSpec::real("flush_after", d.max_gap).unit("s").range(1e-3, 100)
                    .doc("Release what is buffered this long (run clock) after the last input."));
+    domain_params::add_table_params(s);  // only surface_z matters here: the bounce-aware prediction's surface
     return s;
   }
 
@@ -85,6 +86,7 @@ class OutlierFilterNode final : public Node {
     o.startup_bounce_consensus = p.boolean("startup_bounce_consensus");
     o.max_gap = p.real("max_gap");
     o.ball_radius = p.real("ball_radius");
+    o.surface_z = domain_params::table_from_params(p).surface_z;
     o.normal_restitution = p.real("normal_restitution");
     flush_after_ = Duration::seconds(p.real("flush_after"));
     try {

@@ -13,7 +13,8 @@
 //             implausible hitting state published as no_estimate; all counted),
 //             min_bounce_speed / max_contacts (a dribbling ball ends the prediction); the
 //             physics group (same k_m as the spin source!) and the bounce group (eq. 3.8); bounce_model (linear | friction) with
-//             bounce_friction, bounce_restitution_slope, bounce_inertia_factor.
+//             bounce_friction, bounce_restitution_slope, bounce_inertia_factor; the table group
+//             (settings.table: net_height 0 = no net, surface_z).
 // Bounce model: `linear` is the dissertation's matrix (eq. 3.8, ball_bounce.h) for every table
 // contact. `friction` uses the sliding/rolling model of friction_bounce.h (restitution
 // bounce_restitution - bounce_restitution_slope |vz|, Coulomb friction bounce_friction) for the
@@ -75,6 +76,7 @@ class PredictorNode final : public Node {
     add_physics_params(s);
     add_bounce_params(s);
     add_bounce_model_params(s);
+    domain_params::add_table_params(s);
     return s;
   }
 
@@ -82,6 +84,7 @@ class PredictorNode final : public Node {
     const Params& p = ctx.params();
     model_.emplace(model_from_params(p, ctx.name()));
     opts_.plane_x = p.real("plane_x");
+    opts_.table = domain_params::table_from_params(p);
     opts_.step = p.real("step");
     opts_.integrator = integrator_from_text(p.text("integrator"));
     opts_.max_duration = p.real("max_duration");

@@ -6,6 +6,6 @@
 file(GLOB _eval_node_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 topspin_add_plugin(eval
   SOURCES ${_eval_node_sources}
-  LIBRARIES topspin_eval_lib topspin_messages)
+  LIBRARIES topspin_eval_lib topspin_messages topspin_domain_params)
 target_include_directories(topspin_plugin_eval PRIVATE ${PROJECT_SOURCE_DIR}/plugins/sim/nodes)
 target_compile_options(topspin_plugin_eval PRIVATE -Wall -Wextra)

@@ -19,7 +19,7 @@
 //             spin_at, spin_error_at, min_spin_confidence, plane_x, truth_from, display_names, source_order,
 //             spin_pairs, goal_sources, title, preamble, table_file, flights_csv, spin_csv, print_table,
 //             bounce_pre_window, bounce_post_window, logo_sources, true_spin_reference (the true
-//             spin classified as one more spin source, true_spin: how separable the labels are)
+//             spin classified as one more spin source, true_spin: how separable the labels are), the table group (settings.table)
 //   summary   flights, flights_with_bounce, flights_with_plane; errors[source][cutoff][label]
 //             (hit_pos_mean_mm, hit_pos_median_mm, hit_pos_std_mm, hit_time_mean_ms, bounce_*,
 //             flights, no_prediction, hit_failed, bounce_failed); spin[source][label] (accuracy,
@@ -43,6 +43,7 @@
 
 #include <topspin/messages.h>
 #include <topspin/plugin.h>
+#include <topspin/domain_params/table_params.h>
 
 #include "eval_messages.h"
 #include "sim_messages.h"
@@ -163,6 +164,7 @@ class PredictionEvaluatorNode final : public Node {
         .param(ParamSpec::texts("logo_sources", {})
                    .doc("'spin_source=logo_source' pairs: the logo method a spin source rests on (its per-crop figures "
                         "and time per crop go into the spin source's summary)."));
+    domain_params::add_table_params(s);
     return s;
   }
 
@@ -197,6 +199,7 @@ class PredictionEvaluatorNode final : public Node {
     report_.goal_sources = p.texts("goal_sources");
     truth_from_ = p.text("truth_from");
     bounce_opts_.pre_window = static_cast<int>(p.integer("bounce_pre_window"));
+    bounce_opts_.table = domain_params::table_from_params(p);
     bounce_opts_.post_window = static_cast<int>(p.integer("bounce_post_window"));
     table_file_ = p.text("table_file");
     flights_csv_ = p.text("flights_csv");
@@ -391,7 +394,7 @@ class PredictionEvaluatorNode final : public Node {
       const std::vector<TrackSample>* track = from == "truth" ? tt : ot;
       if (!track || track->size() < 10) continue;
       const MeasuredBounce b = measure_bounce(*track, bounce_opts_);
-      if (!b.valid || !(b.point.x() < 1.37)) continue;
+      if (!b.valid || !(b.point.x() < bounce_opts_.table.net_x)) continue;
       t.has_bounce = true;
       t.bounce_time = b.t;
       t.bounce_point = b.point;

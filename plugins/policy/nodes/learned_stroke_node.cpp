@@ -22,6 +22,7 @@
 // Saving: at stop(), when save_path is set (networks, Adam states, buffer, normalisation,
 // hyperparameters, format version, checksum); loading at configure() from load_path, refusing
 // a corrupt file or one whose algorithm, layer sizes, activation or action box differ.
+#include <topspin/domain_params/table_params.h>
 #include <topspin/plugin.h>
 
 #include <algorithm>
@@ -175,6 +176,7 @@ class LearnedStrokeNode final : public Node {
         .param(ParamSpec::integer("seed", 0).min(0).doc("Seed of the networks and the exploration; 0: the node's graph seed."))
         .param(ParamSpec::integer("torch_threads", 1).min(1).max(64).doc("libtorch intra-op threads (process-wide)."));
     robot::add_robot_model_params(spec);
+    domain_params::add_table_params(spec, /*surface_z_supported=*/false);  // the model base's return flight
     return spec;
   }
 
@@ -239,6 +241,7 @@ class LearnedStrokeNode final : public Node {
     // The physical model of the return: the model base's stroke and the later hit.
     ModelStrokeOptions model;
     model.speeds = p.reals("model_speeds");
+    model.table = domain_params::table_from_params(p);
     model.flight.k_d_override = p.real("model_k_d");
     model.flight.k_m_override = p.real("model_k_m");
     model.flight.gravity = p.real("model_gravity");

@@ -13,6 +13,7 @@
 //             min_hit_height_band (that choice kept steady within a flight).
 // The model is as good as its calibration: docs/rally.md measures it with the simulated rubber's
 // values and with deliberately wrong ones.
+#include <topspin/domain_params/table_params.h>
 #include <topspin/plugin.h>
 
 #include "policy_nodes.h"
@@ -31,7 +32,7 @@ class ModelStrokeNode final : public Node {
   static NodeSpec spec() {
     const ModelStrokeOptions d;
     const domain::BallFlightModel flight(d.flight);
-    return NodeSpec("policy/ModelStroke",
+    NodeSpec s = NodeSpec("policy/ModelStroke",
                     "Face angles that land the return on the target by inverting a racket rebound + flight model; "
                     "racket velocity toward the opponent as the heuristic's.")
         .input(kTrajectory)
@@ -68,12 +69,15 @@ class ModelStrokeNode final : public Node {
                         "much higher at the plane, and the other way round (0: every prediction decides anew)."))
         .param(ParamSpec::real("ball_radius", 0.02).unit("m").range(0.0, 0.05)
                    .doc("Racket centre = hitting point - radius * face normal."));
+    domain_params::add_table_params(s, /*surface_z_supported=*/false);  // the return's flight: net, landing
+    return s;
   }
 
   void configure(NodeContext& ctx) override {
     const Params& p = ctx.params();
     o_.target = GoalVector(p.reals("target")[0], p.reals("target")[1]);
     o_.speeds = p.reals("speeds");
+    o_.table = domain_params::table_from_params(p);
     o_.rubber.restitution = p.real("rubber_restitution");
     o_.rubber.restitution_slope = p.real("rubber_restitution_slope");
     o_.rubber.min_restitution = p.real("rubber_min_restitution");

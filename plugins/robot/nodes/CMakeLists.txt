@@ -13,7 +13,7 @@ if(NOT _robot_node_sources OR NOT TARGET topspin_robot_lib OR NOT TARGET topspin
 endif()
 topspin_add_plugin(robot
   SOURCES ${_robot_node_sources}
-  LIBRARIES topspin_robot_lib topspin_kuka_lib topspin_messages)
+  LIBRARIES topspin_robot_lib topspin_kuka_lib topspin_messages topspin_domain_params)
 target_compile_options(topspin_plugin_robot PRIVATE -Wall -Wextra -Wno-restrict)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/CMakeLists.txt)

@@ -35,6 +35,7 @@
 #include <optional>
 #include <string>
 
+#include <topspin/domain_params/table_params.h>
 #include <topspin/plugin.h>
 
 #include "robot_nodes.h"
@@ -112,6 +113,7 @@ class KukaEkiNode final : public Node {
         .param(ParamSpec::real("poll_period", 0.001).unit("s").range(0.0002, 0.05).doc("Real time: how often the state is read."))
         .param(ParamSpec::real("virtual_wait", 2.0).unit("s").range(0.001, 60).doc("Virtual time: real-time bound on waiting for a state message."));
     add_robot_model_params(s);
+    domain_params::add_table_params(s, /*surface_z_supported=*/false);  // the collision model's table and net
     s.doc("See plugins/robot/kuka/include/topspin/kuka/eki_stroke.h, plugins/robot/krl/README.md and docs/robot.md.");
     return s;
   }
@@ -162,7 +164,7 @@ class KukaEkiNode final : public Node {
     o.limits = model_->limits();
     o.position_margin_rad = p.real("position_margin_deg") * M_PI / 180.0;
     if (p.boolean("check_collisions")) {
-      CollisionOptions co = default_collision_options();
+      CollisionOptions co = default_collision_options(domain_params::table_from_params(p));
       co.margin = p.real("collision_margin");
       auto c = std::make_shared<const CollisionChecker>(*model_, co);
       o.collides = [c](const domain::JointVector& q, std::string* why) { return c->collides(q, why); };

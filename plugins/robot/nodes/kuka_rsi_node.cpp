@@ -50,6 +50,7 @@
 #include <optional>
 #include <string>
 
+#include <topspin/domain_params/table_params.h>
 #include <topspin/plugin.h>
 
 #include "robot_nodes.h"
@@ -129,6 +130,7 @@ class KukaRsiNode final : public Node {
                    .range(0.001, 60)
                    .doc("Virtual time: real-time bound on waiting for the socket thread to finish a cycle."));
     add_robot_model_params(s);
+    domain_params::add_table_params(s, /*surface_z_supported=*/false);  // the collision model's table and net
     s.doc("See plugins/robot/kuka/include/topspin/kuka/rsi_client.h and docs/robot.md.");
     return s;
   }
@@ -173,7 +175,7 @@ class KukaRsiNode final : public Node {
     o.guard.position_margin_rad = p.real("position_margin_deg") * M_PI / 180.0;
     o.guard.max_total_correction_rad = domain::JointVector::Constant(p.real("max_correction_deg") * M_PI / 180.0);
     if (p.boolean("check_collisions")) {
-      CollisionOptions co = default_collision_options();
+      CollisionOptions co = default_collision_options(domain_params::table_from_params(p));
       co.margin = p.real("collision_margin");
       collision_ = std::make_shared<CollisionChecker>(*model_, co);
       escape_ = std::make_shared<EscapeRule>();

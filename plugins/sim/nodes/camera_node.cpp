@@ -67,6 +67,7 @@
 
 #include "topspin/domain/robot_model.h"
 #include "topspin/domain_params/ball_logo_params.h"
+#include "topspin/domain_params/table_params.h"
 #include "topspin/vision/render/camera_renderer.h"
 #include "topspin/vision/render/eval_set.h"
 #include "topspin/vision/render/lab_scene.h"
@@ -252,6 +253,7 @@ class CameraNode final : public Node {
         .doc("One node per camera. Frame k is exposed from start_time + k / fps for the calibration's exposure "
              "and published latency after it (in real time: when rendered, not earlier). See docs/vision-nodes.md.");
     domain_params::add_ball_logo_params(s);
+    domain_params::add_table_params(s, /*surface_z_supported=*/false);  // the rendered table and net
     return s;
   }
 
@@ -296,6 +298,14 @@ class CameraNode final : public Node {
     player_normal_.normalize();
 
     vr::LabOptions lab;
+    {
+      const domain::TableGeometry t = domain_params::table_from_params(p);
+      lab.table.length = t.length;
+      lab.table.width = t.width;
+      lab.table.net_x = t.net_x;
+      lab.table.net_height = t.net_height;
+      lab.table.net_overhang = t.net_overhang;
+    }
     const double floor_z = -lab.table.surface_height;
     if (p.text("robot") == "model" && b[2] > floor_z + 0.02) {
       lab.pedestal_center = Eigen::Vector3d(b[0], b[1], (floor_z + b[2]) / 2);

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <topspin/domain_params/table_params.h>
 
 namespace topspin::sim::nodes {
 
@@ -124,6 +125,8 @@ void add_world_physics_params(NodeSpec& spec) {
                  .unit("rad/s")
                  .range(0, 5000)
                  .doc("Launches spinning faster than this are refused."));
+  // The simulated world puts the surface at z = 0: a dataset in another frame is moved at its source.
+  domain_params::add_table_params(spec, /*surface_z_supported=*/false);
 }
 
 WorldOptions world_options_from_params(const Params& p) {
@@ -148,6 +151,7 @@ WorldOptions world_options_from_params(const Params& p) {
   if (ph.aero.lift_model == LiftModel::kSaturating && !(ph.aero.lift_a > 0 || ph.aero.lift_b > 0)) {
     throw std::invalid_argument("parameters 'lift_a' and 'lift_b' must not both be 0 (C_L = 1 / (a + b / S))");
   }
+  w.scene.table = domain_params::table_from_params(p);
   w.scene.table_material = material_from(p, "table");
   w.scene.rest_normal_speed = p.real("rest_normal_speed");
   w.racket_materials.red = material_from(p, "rubber");

@@ -119,7 +119,7 @@ Eigen::Vector3d CurveFitEstimator::model_prior(const Eigen::Matrix3d& c) const {
   s.spin = spin();
   const Eigen::Vector3d v0 = s.velocity;
   constexpr double kStep = 0.005;
-  const double r = model_.radius();
+  const double r = model_.radius() + options_.table.surface_z;
   for (int i = 0; i < 300; ++i) {
     const domain::BallState n = model_.step(s, kStep, domain::Integrator::kRk4);
     if ((n.position.z() < r && n.velocity.z() < 0) || n.position.x() < options_.plane_x) break;
@@ -206,15 +206,15 @@ domain::BallPrediction CurveFitEstimator::predict(bool bounced_on_robot_half) co
     const double lo = k == 0 ? 0.0 : 1e-6;  // a post-bounce piece starts on the surface
     const auto u_plane = earliest_root(0.5 * piece.acc.x(), piece.v0.x(), piece.p0.x() - o.plane_x,
                                        0.0, horizon, -1);
-    const auto u_bounce = earliest_root(0.5 * piece.acc.z(), piece.v0.z(), piece.p0.z() - r, lo,
+    const auto u_bounce = earliest_root(0.5 * piece.acc.z(), piece.v0.z(), piece.p0.z() - (table.surface_z + r), lo,
                                         horizon, -1);
     std::optional<double> u_net;
-    if (piece.p0.x() > table.net_x + r) {
+    if (table.has_net() && piece.p0.x() > table.net_x + r) {
       const auto un = earliest_root(0.5 * piece.acc.x(), piece.v0.x(),
                                     piece.p0.x() - (table.net_x + r), 0.0, horizon, -1);
       if (un) {
         const Eigen::Vector3d q = piece.position(*un);
-        if (q.z() <= table.net_height + r &&
+        if (q.z() - table.surface_z <= table.net_height + r &&
             std::abs(q.y()) <= table.half_width() + table.net_overhang + r)
           u_net = un;
       }

@@ -114,9 +114,9 @@ SegmentInfo FlightSegmenter::add(const Observation& obs) {
       }
     }
     if (descending && v_now.z() > vz_min) {
-      double z_low = std::min(prev.position.z(), prev2.position.z());
-      const Eigen::Vector3d& low = prev.position.z() <= prev2.position.z() ? prev.position : prev2.position;
       const auto& t = options_.table;
+      const double z_low = std::min(prev.position.z(), prev2.position.z()) - t.surface_z;
+      const Eigen::Vector3d& low = prev.position.z() <= prev2.position.z() ? prev.position : prev2.position;
       const double m = options_.table_margin;
       const bool over_table = low.x() >= -m && low.x() <= t.length + m &&
                               std::abs(low.y()) <= t.half_width() + m;

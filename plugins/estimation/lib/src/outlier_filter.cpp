@@ -125,7 +125,7 @@ bool OutlierFilter::predict(const std::deque<Observation>& queue, double t,
   if (!poly) return false;
   Eigen::Vector3d p = poly->position(t);
   p.z() -= 0.5 * g * (t - t0) * (t - t0);
-  const double r = options_.ball_radius;
+  const double r = options_.ball_radius + options_.surface_z;
   if (p.z() < r) {
     // The extrapolated ball passes through the table: mirror it at the contact height.
     p.z() = r + (t > pts.back().t ? options_.normal_restitution : 1.0) * (r - p.z());

@@ -62,10 +62,11 @@ MeasuredBounce measure_bounce(std::span<const TrackSample> track, const BounceMe
   }
   mb.first_post_index = 0;
   while (mb.first_post_index < n && track[mb.first_post_index].t < mb.t) ++mb.first_post_index;
-  const bool over_table = mb.point.x() >= -o.table_margin && mb.point.x() <= 2.74 + o.table_margin &&
-                          std::abs(mb.point.y()) <= 0.7625 + o.table_margin;
+  const bool over_table = mb.point.x() >= -o.table_margin && mb.point.x() <= o.table.length + o.table_margin &&
+                          std::abs(mb.point.y()) <= o.table.half_width() + o.table_margin;
+  const double height = mb.point.z() - o.table.surface_z;
   mb.valid = mb.point.allFinite() && mb.v_before.z() < 0 && mb.v_after.z() > 0 && over_table &&
-             mb.point.z() < o.max_height && mb.point.z() > -o.max_height;
+             height < o.max_height && height > -o.max_height;
   return mb;
 }
 

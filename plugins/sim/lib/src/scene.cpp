@@ -84,9 +84,10 @@ std::optional<Scene::Candidate> Scene::first_contact(const BallState& a, const B
     const Eigen::Vector3d p = at(std::clamp(f, 0.0, 1.0));
     if (t.on_table(p.x(), p.y())) offer(ContactKind::kTable, f);
   }
-  // Net (only near its plane).
+  // Net (only near its plane; a table without one has none).
   const double near = r + std::abs(b.position.x() - a.position.x()) + 1e-3;
-  if (std::abs(a.position.x() - t.net_x) < near + r || std::abs(b.position.x() - t.net_x) < near + r) {
+  if (t.has_net() &&
+      (std::abs(a.position.x() - t.net_x) < near + r || std::abs(b.position.x() - t.net_x) < near + r)) {
     const double g0 = net_gap(a.position);
     const double g1 = net_gap(b.position);
     if (g0 > 0 && g1 <= 0) {

@@ -187,7 +187,7 @@ std::string LabOptions::validate() const {
   }
   if (!(edge_line_width >= 0) || !(centre_line_width >= 0) || !(table_thickness > 0) ||
       !(net_mesh_pitch > 0) || !(net_thread_width >= 0) || !(net_tape_height >= 0) ||
-      net_tape_height > table.net_height) {
+      (table.has_net() && net_tape_height > table.net_height)) {
     return "line widths, thicknesses and net sizes must be finite and >= 0 (pitch > 0)";
   }
   if (!(room_x_min < -0.5) || !(room_x_max > table.length + 0.5) || !(room_half_width > table.half_width() + 0.5) ||
@@ -248,16 +248,17 @@ LabScene::LabScene(LabOptions options) : options_(std::move(options)) {
              kUndercarriage);
     }
   }
-  // Net posts.
+  // Net posts and tape (opaque); a table without a net has neither.
   const double net_half = hw + tg.net_overhang;
-  for (double s : {-1.0, 1.0}) {
-    mb.box(Vector3d(tg.net_x - 0.012, s * net_half - 0.012, -0.04),
-           Vector3d(tg.net_x + 0.012, s * net_half + 0.012, tg.net_height + 0.005), kUndercarriage);
-  }
-  // Net tape (opaque).
   const double tape_bottom = tg.net_height - o.net_tape_height;
-  mb.quad(Vector3d(tg.net_x, -net_half, tape_bottom), Vector3d(tg.net_x, net_half, tape_bottom),
-          Vector3d(tg.net_x, net_half, tg.net_height), Vector3d(tg.net_x, -net_half, tg.net_height), kNetTape);
+  if (tg.has_net()) {
+    for (double s : {-1.0, 1.0}) {
+      mb.box(Vector3d(tg.net_x - 0.012, s * net_half - 0.012, -0.04),
+             Vector3d(tg.net_x + 0.012, s * net_half + 0.012, tg.net_height + 0.005), kUndercarriage);
+    }
+    mb.quad(Vector3d(tg.net_x, -net_half, tape_bottom), Vector3d(tg.net_x, net_half, tape_bottom),
+            Vector3d(tg.net_x, net_half, tg.net_height), Vector3d(tg.net_x, -net_half, tg.net_height), kNetTape);
+  }
   // Room: floor, walls, ceiling.
   const double x0 = o.room_x_min, x1 = o.room_x_max, y1 = o.room_half_width, zc = o.ceiling_z;
   mb.quad(Vector3d(x0, -y1, floor_z), Vector3d(x1, -y1, floor_z), Vector3d(x1, y1, floor_z), Vector3d(x0, y1, floor_z), kFloor);
@@ -278,11 +279,13 @@ LabScene::LabScene(LabOptions options) : options_(std::move(options)) {
   add_mesh(mb.v, mb.t, mb.m, false);
 
   // The net mesh below the tape, with the hole filter.
-  MeshBuilder net;
-  net.quad(Vector3d(tg.net_x, -net_half, 0), Vector3d(tg.net_x, net_half, 0), Vector3d(tg.net_x, net_half, tape_bottom),
-           Vector3d(tg.net_x, -net_half, tape_bottom), kNet);
-  net_ = std::make_unique<detail::NetFilterData>(detail::NetFilterData{o.net_mesh_pitch, o.net_thread_width, -net_half});
-  add_mesh(net.v, net.t, net.m, true);
+  if (tg.has_net() && tape_bottom > 0) {
+    MeshBuilder net;
+    net.quad(Vector3d(tg.net_x, -net_half, 0), Vector3d(tg.net_x, net_half, 0), Vector3d(tg.net_x, net_half, tape_bottom),
+             Vector3d(tg.net_x, -net_half, tape_bottom), kNet);
+    net_ = std::make_unique<detail::NetFilterData>(detail::NetFilterData{o.net_mesh_pitch, o.net_thread_width, -net_half});
+    add_mesh(net.v, net.t, net.m, true);
+  }
 
   rtcCommitScene(scene_);
   check_device(device_, "rtcCommitScene (static lab)");

@@ -92,6 +92,7 @@ struct OutlierFilterOptions {
   double max_gap = 0.1;
   // Ball radius [m] and normal restitution used for the bounce-aware prediction.
   double ball_radius = 0.02;
+  double surface_z = 0.0;  // the table surface's z (TableGeometry::surface_z)
   double normal_restitution = 0.97;
 };
 

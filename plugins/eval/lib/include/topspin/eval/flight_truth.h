@@ -25,6 +25,8 @@
 
 #include <Eigen/Core>
 
+#include "topspin/domain/table.h"
+
 namespace topspin::eval {
 
 struct TrackSample {
@@ -38,7 +40,8 @@ struct BounceMeasureOptions {
   int min_pre = 6;           // fewest samples before
   int min_post = 3;          // fewest samples after
   double max_height = 0.1;   // m, highest contact point (ball centre) above the surface
-  double table_margin = 0.05;  // m, around the 2.74 x 1.525 m table
+  double table_margin = 0.05;  // m, around the table
+  domain::TableGeometry table;
 };
 
 struct MeasuredBounce {
