@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include "../estimation_nodes/node_test_support.h"
@@ -108,6 +109,71 @@ TEST(CsvFlightSource, EmptyOrMalformedFilesStopTheGraphNamingFileAndLine) {
   r = run_yaml(source_graph(d, "rotation: [1, 0, 0, 0, 1, 0, 0, 0, -1]"));
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.error.find("rigid transform"), std::string::npos) << r.error;
+}
+
+// Two bouncing flights in a dataset frame whose surface lies 30 mm above z = 0, with times of
+// their own recording clock.
+fs::path raised_surface_folder(const std::string& name) {
+  const fs::path d = temp_dir(name);
+  for (int k = 0; k < 2; ++k) {
+    const SyntheticFlight f = synthetic_flight(incoming(Eigen::Vector3d(0, -60.0 * k, 0)), 0.0005, 40 + k);
+    std::string text = "t,x,y,z\n";
+    for (const auto& o : f.observations)
+      text += fmt::format("{:.6f},{:.6f},{:.6f},{:.6f}\n", 100.0 + o.t, o.position.x(), o.position.y(),
+                          o.position.z() + 0.03);
+    write(d / fmt::format("f{}.csv", k), text);
+  }
+  write(d / "index.txt", "file,offset\nf0.csv,-99.5\nf1.csv,-97.0\n");
+  return d;
+}
+
+TEST(CsvFlightSource, TheBouncesTellTheTableHeightAndZOffsetMovesIt) {
+  const fs::path d = raised_surface_folder("surface");
+  RunResult r = run_yaml(source_graph(d, ""));
+  ASSERT_TRUE(r.ok) << r.error;
+  const Json& s = r.summary.at("src").at("surface_from_bounces");
+  EXPECT_EQ(s.at("flights_with_bounce").get<std::int64_t>(), 2);
+  EXPECT_NEAR(s.at("median_m").get<double>(), 0.03, 0.003);
+  r = run_yaml(source_graph(d, "z_offset: -0.03"));
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_NEAR(r.summary.at("src").at("surface_from_bounces").at("median_m").get<double>(), 0.0, 0.003);
+}
+
+TEST(CsvFlightSource, RecordedTimelineKeepsTheFilesTimesWithGlobalAndPerFileOffsets) {
+  const fs::path d = raised_surface_folder("recorded");
+  Captured cap;
+  RunResult r = run_yaml(
+      source_graph(d, "index: index.txt, timeline: recorded, time_offset: -0.2, time_offset_column: offset"), &cap);
+  ASSERT_TRUE(r.ok) << r.error;
+  const auto labels = cap.of<eval::FlightLabel>("src.labels");
+  ASSERT_EQ(labels.size(), 2u);
+  // File time 100.1 s (the synthetic flights start at 0.1 s), minus 0.2, minus the file's offset.
+  EXPECT_NEAR(labels[0].second.start_time.to_seconds(), 100.1 - 0.2 - 99.5, 1e-6);
+  EXPECT_NEAR(labels[1].second.start_time.to_seconds(), 100.1 - 0.2 - 97.0, 1e-6);
+  // Offsets that make the flights overlap, or start before 0, are refused naming the files.
+  write(d / "index2.txt", "file,offset\nf0.csv,-99.5\nf1.csv,-99.6\n");
+  r = run_yaml(source_graph(d, "index: index2.txt, timeline: recorded, time_offset_column: offset"));
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("flights f1.csv and f0.csv overlap"), std::string::npos) << r.error;
+  r = run_yaml(source_graph(d, "timeline: recorded, time_offset: -200"));
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("f0.csv: the flight starts at"), std::string::npos) << r.error;
+  write(d / "index3.txt", "file,offset\nf0.csv,soon\n");
+  r = run_yaml(source_graph(d, "index: index3.txt, timeline: recorded, time_offset_column: offset"));
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("index3.txt:2: offset 'soon' is not a time offset"), std::string::npos) << r.error;
+}
+
+TEST(CsvFlightSource, TimeOffsetsWithoutTheRecordedTimelineFailValidation) {
+  const fs::path d = raised_surface_folder("offset_rule");
+  try {
+    validate_graph(parse_graph_text(source_graph(d, "time_offset: 1.5"), "g.yaml"), registry());
+    FAIL() << "validated";
+  } catch (const GraphError& e) {
+    EXPECT_NE(std::string(e.what()).find("time_offset and time_offset_column need timeline: recorded"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(FlightMerge, SessionsGetUniqueFlightIds) {
