@@ -3,7 +3,7 @@
 # A/B run of graphs/estimators_ab.yaml (needs the sim plugin), and the fuzz regressions of the
 # CSV flight reader.
 topspin_add_test(eval_lib_test
-  SOURCES csv_reader_test.cpp evaluation_test.cpp logo_evaluation_test.cpp fuzz_regression_test.cpp
+  SOURCES csv_reader_test.cpp evaluation_test.cpp logo_evaluation_test.cpp fuzz_regression_test.cpp spin_benefit_test.cpp
           ${PROJECT_SOURCE_DIR}/tests/fuzz/fuzz_csv_flight.cpp
   LIBRARIES topspin_eval_lib topspin_friction_bounce
   LABELS eval)

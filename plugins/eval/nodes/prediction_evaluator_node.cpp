@@ -17,7 +17,7 @@
 //                             crop against the truth's orientation (Table 4.3 analogue)
 //   params    cutoff_names / cutoff_x (default quarter 2.055 m, net 1.37 m), main_cutoff,
 //             spin_at, spin_error_at, min_spin_confidence, plane_x, truth_from, display_names, source_order,
-//             spin_pairs, goal_sources, title, preamble, table_file, flights_csv, spin_csv, print_table,
+//             spin_pairs, goal_sources, title, preamble, table_file, flights_csv, spin_csv, spin_benefit_csv, print_table,
 //             bounce_pre_window, bounce_post_window, logo_sources, true_spin_reference (the true
 //             spin classified as one more spin source, true_spin: how separable the labels are), the table group (settings.table)
 //   summary   flights, flights_with_bounce, flights_with_plane; errors[source][cutoff][label]
@@ -28,7 +28,10 @@
 //             geodesic_deg_mean); spin_sources[spin source]: the spin evaluation's summary per source
 //             (classification, spin_error_rad_s_median, and through logo_sources its logo method's
 //             vector_angle_deg_mean, geodesic_deg_mean, time_per_crop_ms_mean: absent where they do
-//             not apply)
+//             not apply); spin_benefit[with-spin source][cutoff][label] for the spin_pairs: per flight
+//             observed past its bounce, does the fitted spin help the hitting point against zero spin
+//             (flights, helps, hurts, ties, failed_with, failed_without, with/without_hit_pos_mean_mm,
+//             delta_mm_mean, delta_mm_median; spin_benefit.h)
 // Everything is kept until the run ends and evaluated in stop() (flights are joined by their
 // flight id; predictions and spins without one, or with an id the estimation nodes numbered
 // themselves (>= domain::kEstimatorFlightIdBase, ball_flight_id.h), by the truth flight whose
@@ -52,6 +55,7 @@
 #include "topspin/eval/logo_evaluation.h"
 #include "topspin/eval/prediction_evaluation.h"
 #include "topspin/eval/report_tables.h"
+#include "topspin/eval/spin_benefit.h"
 
 namespace topspin::eval::nodes {
 namespace {
@@ -157,6 +161,9 @@ class PredictionEvaluatorNode final : public Node {
         .param(ParamSpec::path("table_file", "").doc("Markdown file with the tables; empty: none."))
         .param(ParamSpec::path("flights_csv", "").doc("CSV, one row per flight x source x cutoff; empty: none."))
         .param(ParamSpec::path("spin_csv", "").doc("CSV, one row per flight x spin source; empty: none."))
+        .param(ParamSpec::path("spin_benefit_csv", "")
+                   .doc("CSV, one row per spin pair x cutoff x flight observed past its bounce: the hitting-point error "
+                        "with the fitted spin and with zero spin, and whether the spin helps; empty: none."))
         .param(ParamSpec::boolean("print_table", true).doc("Print the markdown tables to standard output at the end."))
         .param(ParamSpec::boolean("true_spin_reference", true)
                    .doc("Classify the simulator's true spin too (spin source 'true_spin'): the best any spin "
@@ -204,6 +211,7 @@ class PredictionEvaluatorNode final : public Node {
     table_file_ = p.text("table_file");
     flights_csv_ = p.text("flights_csv");
     spin_csv_ = p.text("spin_csv");
+    spin_benefit_csv_ = p.text("spin_benefit_csv");
     print_ = p.boolean("print_table");
     true_spin_reference_ = p.boolean("true_spin_reference");
     if (!report_.display_names.count(kTrueSpin)) report_.display_names[kTrueSpin] = "true spin (reference)";
@@ -302,6 +310,13 @@ class PredictionEvaluatorNode final : public Node {
     }
     const EvaluationResult res = eval_->evaluate();
     report_summary(ctx, res);
+    const SpinBenefit benefit = evaluate_spin_benefit(res, report_.spin_pairs);
+    report_spin_benefit(ctx, benefit);
+    if (!spin_benefit_csv_.empty()) {
+      std::ostringstream s;
+      write_spin_benefit_csv(s, benefit);
+      write_file(ctx, spin_benefit_csv_, s.str());
+    }
     const std::string md = format_markdown(res, report_) + format_logo_markdown(logo_eval_.stats(), res.timing, report_);
     if (!table_file_.empty()) write_file(ctx, table_file_, md);
     if (!flights_csv_.empty()) {
@@ -406,6 +421,28 @@ class PredictionEvaluatorNode final : public Node {
     }
   }
 
+  static void report_spin_benefit(NodeContext& ctx, const SpinBenefit& b) {
+    auto mm = [](const Stat& s, bool median) { return s.n() ? Json(1000 * (median ? s.median() : s.mean())) : Json(nullptr); };
+    Json out = Json::object();
+    for (const auto& [source, by_cut] : b.stats)
+      for (const auto& [cut, by_label] : by_cut)
+        for (const auto& [label, s] : by_label) {
+          Json j;
+          j["flights"] = s.flights;
+          j["helps"] = s.helps;
+          j["hurts"] = s.hurts;
+          j["ties"] = s.ties;
+          j["failed_with"] = s.failed_with;
+          j["failed_without"] = s.failed_without;
+          j["with_hit_pos_mean_mm"] = mm(s.with_error, false);
+          j["without_hit_pos_mean_mm"] = mm(s.without_error, false);
+          j["delta_mm_mean"] = mm(s.delta, false);
+          j["delta_mm_median"] = mm(s.delta, true);
+          out[source][cut][label] = j;
+        }
+    ctx.report("spin_benefit", out);
+  }
+
   void report_summary(NodeContext& ctx, const EvaluationResult& r) {
     ctx.report("flights", r.flights);
     ctx.report("flights_with_bounce", r.flights_with_bounce);
@@ -474,7 +511,7 @@ class PredictionEvaluatorNode final : public Node {
   std::map<std::string, std::string> logo_of_;  // spin source -> its logo method
   ReportOptions report_;
   BounceMeasureOptions bounce_opts_;
-  std::string truth_from_, table_file_, flights_csv_, spin_csv_;
+  std::string truth_from_, table_file_, flights_csv_, spin_csv_, spin_benefit_csv_;
   double plane_x_ = 0.1;
   bool print_ = true, warned_plane_ = false;
   std::map<std::int64_t, sim::FlightLabel> sim_labels_;
