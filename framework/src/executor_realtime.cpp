@@ -16,11 +16,27 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
+#endif
 #include <queue>
 #include <thread>
 
 #include "runtime_internal.h"
+
+namespace {
+// One pause of a spin-wait loop: tells the core that this thread waits (x86 PAUSE, ARM YIELD), so a
+// robot PC of either architecture builds and the sibling hyper-thread is not starved.
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  _mm_pause();
+#elif defined(__aarch64__) || defined(__arm__)
+  asm volatile("yield" ::: "memory");
+#else
+  std::this_thread::yield();
+#endif
+}
+}  // namespace
 
 namespace topspin::detail {
 namespace {
@@ -390,7 +406,7 @@ class RealtimeExecutor final : public Executor {
 
   NodeRuntime* pop_ready() {
     // Spin briefly before sleeping: a hop to another worker then costs no futex wake-up.
-    for (int i = 0; i < 2000 && ready_count_.load(std::memory_order_acquire) == 0 && !done_.load(); ++i) _mm_pause();
+    for (int i = 0; i < 2000 && ready_count_.load(std::memory_order_acquire) == 0 && !done_.load(); ++i) cpu_relax();
     std::unique_lock lock(ready_mutex_);
     ready_cv_.wait_for(lock, std::chrono::milliseconds(20), [this] { return !ready_.empty() || done_.load(); });
     if (ready_.empty()) return nullptr;

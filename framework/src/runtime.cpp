@@ -5,10 +5,17 @@
 #include <spdlog/spdlog.h>
 
 #include <array>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <vector>
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "runtime_internal.h"
 #include "topspin/version.h"
@@ -197,14 +204,41 @@ std::uint64_t expected_type_id(const std::string& type) {
   return type_id_of_name(type);
 }
 
-std::string run_git(const std::string& dir, const std::string& args) {
-  std::string cmd = "git -C '" + dir + "' " + args + " 2>/dev/null";
+// Runs git with these arguments in `dir` and returns its standard output (empty when git is
+// missing or fails). No shell: a graph folder's name is an argument, never command text.
+std::string run_git(const std::string& dir, std::vector<std::string> args) {
+  args.insert(args.begin(), {"git", "-C", dir});
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  int out_pipe[2];
+  if (pipe(out_pipe) != 0) return {};
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, out_pipe[1], STDOUT_FILENO);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addclose(&actions, out_pipe[0]);
+  posix_spawn_file_actions_addclose(&actions, out_pipe[1]);
+  pid_t pid = 0;
+  const int spawned = posix_spawnp(&pid, "git", &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  close(out_pipe[1]);
   std::string out;
-  if (FILE* f = popen(cmd.c_str(), "r")) {
+  if (spawned == 0) {
     std::array<char, 256> buf{};
-    while (fgets(buf.data(), buf.size(), f)) out += buf.data();
-    pclose(f);
+    for (ssize_t n; (n = read(out_pipe[0], buf.data(), buf.size())) != 0;) {
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        break;
+      }
+      out.append(buf.data(), static_cast<std::size_t>(n));
+    }
+    int status = 0;
+    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) out.clear();
   }
+  close(out_pipe[0]);
   while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
   return out;
 }
@@ -219,9 +253,9 @@ Json make_run_manifest(const ResolvedGraph& graph, const RunOptions& options) {
   m["graph_file"] = graph.file;
   std::string dir = std::filesystem::path(graph.file).parent_path().string();
   if (dir.empty()) dir = ".";
-  const std::string commit = detail::run_git(dir, "rev-parse HEAD");
+  const std::string commit = detail::run_git(dir, {"rev-parse", "HEAD"});
   m["graph_commit"] = commit.empty() ? "unknown" : commit;
-  if (!commit.empty()) m["graph_tree_dirty"] = !detail::run_git(dir, "status --porcelain --untracked-files=no").empty();
+  if (!commit.empty()) m["graph_tree_dirty"] = !detail::run_git(dir, {"status", "--porcelain", "--untracked-files=no"}).empty();
   m["seed"] = graph.settings.seed;
   m["clock"] = std::string(to_string(options.clock.value_or(graph.settings.clock)));
   auto duration = options.duration ? options.duration : graph.settings.duration;

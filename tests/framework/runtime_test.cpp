@@ -2,7 +2,10 @@
 // closed loops, and the core node types.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <atomic>
+#include <filesystem>
 #include <chrono>
 #include <random>
 #include <thread>
@@ -442,4 +445,26 @@ TEST(RealTime, ClosedLoopWithADelayEdge) {
   ASSERT_EQ(r.stats.edges.size(), 2u);
   EXPECT_EQ(r.stats.edges[1].messages, 50u);
   EXPECT_GE(r.stats.edges[1].latency_p50_us, 1000.0);
+}
+
+// The manifest asks git about the graph's folder without a shell: a folder name with quotes and
+// shell syntax is an argument, so it neither breaks the query nor runs anything.
+TEST(RunManifest, GraphFolderWithShellSyntaxIsAnArgumentNotACommand) {
+  namespace fs = std::filesystem;
+  const fs::path base = fs::temp_directory_path() / ("topspin_manifest_" + std::to_string(::getpid()));
+  const fs::path marker = base / "ran";
+  const fs::path dir = base / ("it's; touch " + marker.string() + " #");
+  fs::remove_all(base);
+  fs::create_directories(dir);
+  ResolvedGraph g;
+  g.file = (dir / "g.yaml").string();
+  const Json m = make_run_manifest(g, RunOptions{});
+  EXPECT_EQ(m.at("graph_commit"), "unknown");  // not a repository
+  EXPECT_FALSE(fs::exists(marker));
+  // Inside this repository the commit is found.
+  ResolvedGraph here;
+  here.file = std::string(TOPSPIN_SOURCE_DIR) + "/graphs/demo.yaml";
+  const Json h = make_run_manifest(here, RunOptions{});
+  if (fs::exists(fs::path(TOPSPIN_SOURCE_DIR) / ".git")) EXPECT_EQ(h.at("graph_commit").get<std::string>().size(), 40u);
+  fs::remove_all(base);
 }

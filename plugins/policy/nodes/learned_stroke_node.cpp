@@ -488,7 +488,7 @@ class LearnedStrokeNode final : public Node {
       }
     }
     const GoalVector referee_goal = o.target;
-    const bool use_goal = referee_goals_ && referee_goal.allFinite() && referee_goal.x() > 1.37;
+    const bool use_goal = referee_goals_ && referee_goal.allFinite() && referee_goal.x() > later_.table.net_x;
     if (!online_->report(o.flight, r, use_goal ? &referee_goal : nullptr)) {
       ctx.log().debug("outcome for flight {} without a stroke of this node", o.flight);
       return;
