@@ -251,3 +251,60 @@ TEST(MagnusSpinFit, PlausibilityGatesLeaveGoodFitsAlone) {
 
 }  // namespace
 }  // namespace topspin::ball_test
+
+namespace topspin::ball_test {
+namespace {
+
+// The prior's weight from the flight itself (prior_weight = kEvidence): on flights with spin the
+// well-observed axes (y, z) stay near the plain fit's accuracy, while the weakly observed one
+// along the flight (x) and a flight without spin are pulled toward zero.
+TEST(MagnusSpinFit, EvidencePriorKeepsClearSpinAndShrinksWhatTheFlightDoesNotShow) {
+  const domain::BallFlightModel m;
+  struct Case {
+    const char* name;
+    Eigen::Vector3d v, w;
+  } cases[] = {{"topspin", {-5.5, 0.2, 2.25}, {0, -150, 0}},
+               {"backspin", {-4.5, -0.2, 2.0}, {0, 120, 0}},
+               {"sidespin", {-5.0, -0.1, 2.25}, {0, -30, -150}},
+               {"no_spin", {-5.0, 0.2, 2.0}, {0, 0, 0}}};
+  SpinFitOptions ev;
+  ev.prior_weight = estimation::SpinPriorWeight::kEvidence;
+  for (const auto& cs : cases) {
+    Eigen::Vector3d err_plain = Eigen::Vector3d::Zero(), err_ev = Eigen::Vector3d::Zero();
+    const int seeds = 10;
+    for (int s = 0; s < seeds; ++s) {
+      const auto obs = pre_bounce(m, cs.v, cs.w, 0.002, 300 + static_cast<std::uint64_t>(s));
+      const auto plain = fit_spin(obs, m);
+      const auto est = fit_spin(obs, m, ev);
+      ASSERT_TRUE(est.has_estimate()) << cs.name << ": " << est.warning;
+      ASSERT_TRUE(est.spin.allFinite() && est.stddev.allFinite());
+      EXPECT_GT(est.noise_stddev, 0) << cs.name;
+      EXPECT_GE(est.prior_stddev.minCoeff(), ev.evidence_tau_min) << cs.name;
+      EXPECT_LE(est.prior_stddev.maxCoeff(), ev.evidence_tau_max) << cs.name;
+      err_plain += (plain.spin - cs.w).cwiseAbs() / seeds;
+      err_ev += (est.spin - cs.w).cwiseAbs() / seeds;
+    }
+    std::printf("%-9s plain |error| (%.1f, %.1f, %.1f), evidence (%.1f, %.1f, %.1f) rad/s\n", cs.name,
+                err_plain.x(), err_plain.y(), err_plain.z(), err_ev.x(), err_ev.y(), err_ev.z());
+    if (cs.w.norm() > 0) {
+      // The clear components stay within a few rad/s of the truth (120-150 rad/s spin) ...
+      EXPECT_LT(err_ev.y(), 6.0) << cs.name;
+      EXPECT_LT(err_ev.z(), 6.0) << cs.name;
+      // ... and the weak one along the flight is closer than the plain fit's.
+      EXPECT_LT(err_ev.x(), 0.8 * err_plain.x()) << cs.name;
+    } else {
+      // Nothing to show: the plain fit reads noise as spin, the evidence fit gives ~zero.
+      EXPECT_GT(err_plain.x(), 5.0);
+      EXPECT_LT(err_ev.norm(), 1.0);
+    }
+  }
+  SpinFitOptions bad = ev;
+  bad.evidence_row_weight = 0;
+  EXPECT_THROW(fit_spin(pre_bounce(m, cases[0].v, cases[0].w, 0.002, 1), m, bad), std::invalid_argument);
+  bad = ev;
+  bad.evidence_tau_max = 0.5 * bad.evidence_tau_min;
+  EXPECT_THROW(fit_spin(pre_bounce(m, cases[0].v, cases[0].w, 0.002, 1), m, bad), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace topspin::ball_test

@@ -15,7 +15,19 @@ void MagnusSpinTracker::add_params(NodeSpec& s) {
       .param(ParamSpec::integer("max_observations", d.max_observations).range(5, 100000)
                  .doc("At most this many of the most recent observations of the segment are fitted."))
       .param(ParamSpec::real("spin_prior_stddev", d.spin_prior_stddev).unit("rad/s").range(0, 1e5)
-                 .doc("Zero-mean prior on each spin component; 0 = plain least squares (the paper)."))
+                 .doc("Zero-mean prior on each spin component; 0 = plain least squares (the paper). Used with "
+                      "prior_weight = fixed."))
+      .param(ParamSpec::choice("prior_weight", "fixed", {"fixed", "evidence"})
+                 .doc("'fixed': spin_prior_stddev; 'evidence': the prior's stddev chosen per fit and per eigen-direction "
+                      "of the fit from the flight itself, the largest marginal likelihood with the row noise estimated "
+                      "from the residuals (magnus_spin_fit.h)."))
+      .param(ParamSpec::real("evidence_tau_min", d.evidence_tau_min).unit("rad/s").range(1e-3, 1e5)
+                 .doc("prior_weight = evidence: lower bound on each direction's prior stddev."))
+      .param(ParamSpec::real("evidence_tau_max", d.evidence_tau_max).unit("rad/s").range(1e-3, 1e6)
+                 .doc("prior_weight = evidence: upper bound on each direction's prior stddev (>= evidence_tau_min)."))
+      .param(ParamSpec::real("evidence_row_weight", d.evidence_row_weight).range(1e-6, 1)
+                 .doc("prior_weight = evidence: each row of the fit counts as this fraction of an independent "
+                      "observation (the rows of one cubic are correlated)."))
       .param(ParamSpec::real("confidence_scale", d.confidence_scale).unit("rad/s").range(1e-3, 1e5)
                  .doc("confidence = exp(-|stddev of w| / scale)."))
       .param(ParamSpec::real("max_condition_number", d.max_condition_number).range(1.0001, 1e15)
@@ -35,6 +47,10 @@ void MagnusSpinTracker::add_params(NodeSpec& s) {
       .param(ParamSpec::integer("expect_from_flights", 0).range(0, 1000)
                  .doc("An approaching flight's opening segment starts with the mean opening spin of the last this "
                       "many approaching flights (0 = none; see estimation/MagnusSpin)."));
+  s.rule([](const Params& p) {
+    if (p.real("evidence_tau_max") < p.real("evidence_tau_min"))
+      throw std::invalid_argument("evidence_tau_max must be >= evidence_tau_min");
+  });
   add_physics_params(s);
   add_bounce_params(s);
   add_bounce_model_params(s);
@@ -47,6 +63,10 @@ MagnusSpinTracker::MagnusSpinTracker(const Params& p, const std::string& node) {
   o.min_duration = p.real("min_duration");
   o.max_observations = static_cast<int>(p.integer("max_observations"));
   o.spin_prior_stddev = p.real("spin_prior_stddev");
+  o.prior_weight = p.text("prior_weight") == "evidence" ? SpinPriorWeight::kEvidence : SpinPriorWeight::kFixed;
+  o.evidence_tau_min = p.real("evidence_tau_min");
+  o.evidence_tau_max = p.real("evidence_tau_max");
+  o.evidence_row_weight = p.real("evidence_row_weight");
   o.confidence_scale = p.real("confidence_scale");
   confidence_scale_ = o.confidence_scale;
   o.max_condition_number = p.real("max_condition_number");

@@ -1,5 +1,6 @@
 #include "topspin/estimation/magnus_spin_fit.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -27,6 +28,11 @@ void validate(const SpinFitOptions& o) {
     throw std::invalid_argument("SpinFitOptions: max_spin must be > 0");
   if (!(o.max_stddev > 0) || std::isnan(o.max_stddev))
     throw std::invalid_argument("SpinFitOptions: max_stddev must be > 0");
+  if (!(std::isfinite(o.evidence_tau_min) && o.evidence_tau_min > 0 && std::isfinite(o.evidence_tau_max) &&
+        o.evidence_tau_max >= o.evidence_tau_min))
+    throw std::invalid_argument("SpinFitOptions: need 0 < evidence_tau_min <= evidence_tau_max, both finite");
+  if (!(o.evidence_row_weight > 0 && o.evidence_row_weight <= 1))
+    throw std::invalid_argument("SpinFitOptions: evidence_row_weight must be in (0, 1]");
   if (!(o.max_condition_number > 1)) throw std::invalid_argument("SpinFitOptions: max_condition_number must be > 1");
 }
 
@@ -34,6 +40,47 @@ Eigen::Matrix3d cross_matrix(const Eigen::Vector3d& v) {
   Eigen::Matrix3d m;
   m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
   return m;
+}
+
+// The prior's precision matrix chosen by the evidence, one prior stddev tau_i per eigen-direction
+// u_i of M^T M (eigenvalue l_i): there the plain least-squares component z_i = u_i.M^T b / l_i
+// has the noise variance s_i^2 = sigma^2 / (c l_i), and with w_i ~ N(0, tau_i^2) its marginal
+// likelihood is N(z_i; 0, tau_i^2 + s_i^2), largest at tau_i^2 = max(0, z_i^2 - s_i^2) (clamped
+// to the bounds). sigma^2 is the plain fit's residual variance. A direction the rows determine
+// poorly (the flight direction) keeps its spin only where it stands out of its own noise.
+struct PriorChoice {
+  Eigen::Matrix3d precision = Eigen::Matrix3d::Zero();  // added to M^T M
+  Eigen::Vector3d tau = Eigen::Vector3d::Zero();         // rad/s, by ascending eigenvalue
+  double sigma = 0;                                      // m/s^2
+};
+
+PriorChoice evidence_prior(const Eigen::Matrix3d& mtm, const Eigen::Vector3d& mtb, double btb, int rows,
+                           const SpinFitOptions& o) {
+  PriorChoice out;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(mtm);
+  const Eigen::Vector3d l = eig.eigenvalues().cwiseMax(0.0);
+  const Eigen::Matrix3d& u = eig.eigenvectors();
+  // The plain fit's residual variance (a pseudo-inverse for a singular direction).
+  const double l_max = l.maxCoeff();
+  Eigen::Vector3d z = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d p = u.transpose() * mtb;
+  for (int i = 0; i < 3; ++i)
+    if (l(i) > 1e-12 * l_max && l(i) > 0) z(i) = p(i) / l(i);
+  const double rss = std::max(0.0, btb - z.dot(p));
+  const double s2 = std::max(rss / std::max(1, rows - 3), 1e-12);
+  out.sigma = std::sqrt(s2);
+  const double c = o.evidence_row_weight;
+  Eigen::Vector3d precision = Eigen::Vector3d::Zero();
+  for (int i = 0; i < 3; ++i) {
+    const double noise = l(i) > 0 ? s2 / (c * l(i)) : std::numeric_limits<double>::infinity();
+    const double tau2 = std::isfinite(noise) ? std::max(0.0, z(i) * z(i) - noise) : 0.0;
+    const double tau = std::clamp(std::sqrt(tau2), o.evidence_tau_min, o.evidence_tau_max);
+    out.tau(i) = tau;
+    // In units of the rows: sigma^2 / (c tau^2), as spin_prior_stddev's 1 / sigma_w^2 at unit noise.
+    precision(i) = s2 / (c * tau * tau);
+  }
+  out.precision = u * precision.asDiagonal() * u.transpose();
+  return out;
 }
 
 }  // namespace
@@ -103,7 +150,15 @@ SpinEstimate fit_spin(std::span<const Observation> input, const domain::BallFlig
     btb += rhs.squaredNorm();
   }
   Eigen::Matrix3d normal = mtm;
-  if (options.spin_prior_stddev > 0) {
+  if (options.prior_weight == SpinPriorWeight::kEvidence) {
+    // The posterior mean of the chosen (tau, sigma): least squares with the prior weight
+    // sigma^2 / (c tau^2) relative to the rows.
+    const PriorChoice pc = evidence_prior(mtm, mtb, btb, 3 * n, options);
+    out.prior_stddev = pc.tau;
+    out.noise_stddev = pc.sigma;
+    normal += pc.precision;
+  } else if (options.spin_prior_stddev > 0) {
+    out.prior_stddev.setConstant(options.spin_prior_stddev);
     // Weight of the prior relative to the rows: rows are in m/s^2 with ~unit scale; the prior
     // adds (w / sigma_w)^2 scaled by the residual level of a typical row (1 m/s^2).
     normal += Eigen::Matrix3d::Identity() / (options.spin_prior_stddev * options.spin_prior_stddev);

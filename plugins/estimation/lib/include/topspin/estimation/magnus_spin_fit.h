@@ -17,6 +17,20 @@
 // estimation we multiply again for prediction"). A calibrated k_M is set once, in
 // BallPhysicsOptions::k_m_override, for both.
 //
+// Prior weight from the flight itself (prior_weight = kEvidence): a zero-mean prior with its own
+// stddev tau_i along each eigen-direction u_i of M^T M, each tau_i the one of the largest marginal
+// likelihood (evidence): there the plain fit's component z_i has the noise variance
+// s_i^2 = sigma^2 / (c l_i) (sigma^2 the plain fit's residual variance per row, l_i the
+// eigenvalue), its marginal likelihood N(z_i; 0, tau_i^2 + s_i^2) is largest at
+// tau_i^2 = max(0, z_i^2 - s_i^2), clamped to [evidence_tau_min, evidence_tau_max]. The spin is
+// the posterior mean, z_i tau_i^2 / (tau_i^2 + s_i^2) per direction: a component the flight
+// shows clearly is kept nearly whole, one within its own noise (typically the one along the
+// flight direction, or all three on a flight without spin) goes to zero. The rows of one
+// observation come from one cubic and are not independent: evidence_row_weight c in (0, 1]
+// counts each row as that fraction of an independent one (c < 1 shrinks more).
+// SpinEstimate::prior_stddev reports the tau_i (by ascending eigenvalue; all three equal to
+// spin_prior_stddev with kFixed).
+//
 // Confidence: the covariance of w is s^2 (M^T M)^-1 with s^2 the residual variance of the rows;
 // the per-axis standard deviation is reported, and
 //     confidence = exp(-|stddev| / confidence_scale).
@@ -46,6 +60,11 @@
 
 namespace topspin::estimation {
 
+enum class SpinPriorWeight {
+  kFixed,     // spin_prior_stddev, with the rows counted at 1 m/s^2 noise
+  kEvidence,  // tau per direction by the evidence, sigma from the residuals (see above)
+};
+
 struct SpinFitOptions {
   // Fewest observations for a fit (>= 5). Default 12.
   int min_observations = 12;
@@ -57,6 +76,14 @@ struct SpinFitOptions {
   // with 1 m/s^2 noise (adds I / sigma^2 to M^T M); 0 = none (the paper's plain least squares).
   // Default 0.
   double spin_prior_stddev = 0.0;
+  // How the prior's weight is chosen. Default kFixed (spin_prior_stddev).
+  SpinPriorWeight prior_weight = SpinPriorWeight::kFixed;
+  // kEvidence: bounds on each direction's tau [rad/s]. Defaults 1, 2000.
+  double evidence_tau_min = 1.0;
+  double evidence_tau_max = 2000.0;
+  // kEvidence: each row counts as this fraction of an independent observation, (0, 1]. Default
+  // 0.005 (docs/estimation.md, "Spin prior from the flight": synthetic and recorded flights).
+  double evidence_row_weight = 0.005;
   // Scale [rad/s] of the confidence: confidence = exp(-|stddev| / scale). Default 30.
   double confidence_scale = 30.0;
   // Above this condition number of M the status is kIllConditioned (w is still returned).
@@ -85,6 +112,8 @@ struct SpinEstimate {
   Eigen::Vector3d stddev = Eigen::Vector3d::Zero();   // rad/s, per axis
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // rad^2/s^2: s^2 (M^T M)^-1
   double residual_rms = 0;       // m/s^2, rows of M w - rhs
+  Eigen::Vector3d prior_stddev = Eigen::Vector3d::Zero();  // rad/s: the prior's tau_i (0 = none)
+  double noise_stddev = 0;       // m/s^2: kEvidence: the row noise sigma of the plain fit
   double condition_number = 0;   // of M
   double confidence = 0;         // [0, 1]
   int observations_used = 0;
