@@ -298,6 +298,18 @@ TEST(MagnusSpinFit, EvidencePriorKeepsClearSpinAndShrinksWhatTheFlightDoesNotSho
       EXPECT_LT(err_ev.norm(), 1.0);
     }
   }
+  // A fixed prior given too stays as a floor: the evidence only adds shrinkage to it.
+  SpinFitOptions fixed;
+  fixed.spin_prior_stddev = 30;
+  SpinFitOptions floor = ev;
+  floor.spin_prior_stddev = 30;
+  for (const auto& cs : cases) {
+    const auto obs = pre_bounce(m, cs.v, cs.w, 0.002, 77);
+    const auto f = fit_spin(obs, m, fixed), e = fit_spin(obs, m, floor);
+    ASSERT_TRUE(f.has_estimate() && e.has_estimate()) << cs.name;
+    EXPECT_LE(e.spin.norm(), f.spin.norm() + 1e-9) << cs.name;
+    EXPECT_LT(std::abs(e.spin.y() - cs.w.y()), 10.0) << cs.name;
+  }
   SpinFitOptions bad = ev;
   bad.evidence_row_weight = 0;
   EXPECT_THROW(fit_spin(pre_bounce(m, cases[0].v, cases[0].w, 0.002, 1), m, bad), std::invalid_argument);

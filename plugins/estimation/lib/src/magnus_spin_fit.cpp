@@ -157,6 +157,9 @@ SpinEstimate fit_spin(std::span<const Observation> input, const domain::BallFlig
     out.prior_stddev = pc.tau;
     out.noise_stddev = pc.sigma;
     normal += pc.precision;
+    // spin_prior_stddev > 0 stays as a floor: the evidence adds to it, never removes it.
+    if (options.spin_prior_stddev > 0)
+      normal += Eigen::Matrix3d::Identity() / (options.spin_prior_stddev * options.spin_prior_stddev);
   } else if (options.spin_prior_stddev > 0) {
     out.prior_stddev.setConstant(options.spin_prior_stddev);
     // Weight of the prior relative to the rows: rows are in m/s^2 with ~unit scale; the prior

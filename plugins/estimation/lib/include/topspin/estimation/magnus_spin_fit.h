@@ -28,6 +28,8 @@
 // flight direction, or all three on a flight without spin) goes to zero. The rows of one
 // observation come from one cubic and are not independent: evidence_row_weight c in (0, 1]
 // counts each row as that fraction of an independent one (c < 1 shrinks more).
+// spin_prior_stddev > 0 stays in force as a floor: the evidence prior adds to it (a direction the
+// flight shows clearly then keeps the fixed prior's shrinkage, no more).
 // SpinEstimate::prior_stddev reports the tau_i (by ascending eigenvalue; all three equal to
 // spin_prior_stddev with kFixed).
 //
@@ -82,8 +84,8 @@ struct SpinFitOptions {
   double evidence_tau_min = 1.0;
   double evidence_tau_max = 2000.0;
   // kEvidence: each row counts as this fraction of an independent observation, (0, 1]. Default
-  // 0.005 (docs/estimation.md, "Spin prior from the flight": synthetic and recorded flights).
-  double evidence_row_weight = 0.005;
+  // 0.01 (docs/estimation.md, "Spin prior from the flight": synthetic and recorded flights).
+  double evidence_row_weight = 0.01;
   // Scale [rad/s] of the confidence: confidence = exp(-|stddev| / scale). Default 30.
   double confidence_scale = 30.0;
   // Above this condition number of M the status is kIllConditioned (w is still returned).
