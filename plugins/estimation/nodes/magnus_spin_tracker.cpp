@@ -15,8 +15,8 @@ void MagnusSpinTracker::add_params(NodeSpec& s) {
       .param(ParamSpec::integer("max_observations", d.max_observations).range(5, 100000)
                  .doc("At most this many of the most recent observations of the segment are fitted."))
       .param(ParamSpec::real("spin_prior_stddev", d.spin_prior_stddev).unit("rad/s").range(0, 1e5)
-                 .doc("Zero-mean prior on each spin component; 0 = plain least squares (the paper). Used with "
-                      "prior_weight = fixed."))
+                 .doc("Zero-mean prior on each spin component; 0 = plain least squares (the paper). With "
+                      "prior_weight = evidence a floor the evidence prior adds to."))
       .param(ParamSpec::choice("prior_weight", "fixed", {"fixed", "evidence"})
                  .doc("'fixed': spin_prior_stddev; 'evidence': the prior's stddev chosen per fit and per eigen-direction "
                       "of the fit from the flight itself, the largest marginal likelihood with the row noise estimated "
