@@ -151,6 +151,7 @@ struct RsiClient::Impl {
   Wire6 start_axis{};           // start pose in wire units (deg), as received
   Wire6 start_cart{};           // start pose for Cartesian corrections (mm, deg)
   Wire6 last_wire{};            // last sent command in wire units (relative mode)
+  Wire6 prev_wire{};            // the one sent before it (what a held correction keeps)
   // The <ASPos> check: the commands sent (effective, rad), newest at history_head - 1.
   std::array<JointVector, kCommandHistory> history{};
   std::size_t history_count = 0, history_head = 0;
@@ -339,6 +340,7 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
   }
 
   RsiRobotState s;
+  std::int64_t late_now = 0;  // late replies the controller counted since the previous datagram
   RsiResult pr = codec.parse_rob(std::string_view(rx.data(), size), s);
   if (!pr.ok()) {
     malformed.fetch_add(1, std::memory_order_relaxed);
@@ -369,6 +371,7 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
     start_cart = s.rsol;
     guard.reset(start);
     last_wire = options.protocol.correction_space == CorrectionSpace::kAxis ? start_wire : s.rsol;
+    prev_wire = last_wire;
     holding = false;
     refused_in_hold = 0;
     history_count = history_head = 0;
@@ -397,6 +400,7 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
             static_cast<unsigned long long>(last_ipoc), static_cast<unsigned long long>(s.ipoc), static_cast<unsigned long long>(skipped));
     }
     if (s.delay > last_delay) {
+      late_now = s.delay - last_delay;
       missed.fetch_add(static_cast<std::uint64_t>(s.delay - last_delay), std::memory_order_relaxed);
       event(RsiEventKind::kControllerReportedLate, s.ipoc, "controller reports %lld late replies (was %lld)",
             static_cast<long long>(s.delay), static_cast<long long>(last_delay));
@@ -414,7 +418,8 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
   // history, or the next command would be an acceleration jump for the controller. Only an
   // <ASPos> known to report the applied command without lag says that: a frozen one equals the
   // previous command whenever the robot starts from the start pose.
-  if ((s.present & kRobASPos) && cycle > 0 && tracking == AsposTracking::kTracking && tracking_lag == 0) {
+  const bool aspos_reports_applied = (s.present & kRobASPos) && tracking == AsposTracking::kTracking && tracking_lag == 0;
+  if (aspos_reports_applied && cycle > 0) {
     const JointVector applied_now = wire_to_joints(s.aspos, options.axis_convention);
     const double tol = 4 * guard.options().quantization_rad + 1e-6 + 2 * residual_max_rad;
     auto near = [&](const JointVector& q) { return (applied_now - q).cwiseAbs().maxCoeff() <= tol; };
@@ -431,6 +436,19 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
       // The segment's next point is checked against this history: accepted when the controller
       // can follow it (slow motion), else refused and the robot brakes from what was applied.
     }
+  } else if (late_now > 0 && cycle > 0) {
+    // Without an <ASPos> that reports the applied command (absent, frozen, lagging, undecided)
+    // the controller's <Delay> says the same: the cycle that counted a late reply kept the
+    // previous correction (HOLDON; a relative one added nothing). The checks continue from that
+    // history, so the next command never adds an acceleration jump to the controller's hold.
+    const JointVector q3 = guard.sent(2), q2 = guard.sent(1);
+    guard.rebase(q3, q2, q2);
+    rebased.fetch_add(1, std::memory_order_relaxed);
+    last_wire = prev_wire;
+    event(RsiEventKind::kCommandNotApplied, s.ipoc,
+          "the controller counted %lld late repl%s (<Delay> %lld): it held the previous correction; checks re-based on "
+          "the command sent before the last one",
+          static_cast<long long>(late_now), late_now == 1 ? "y" : "ies", static_cast<long long>(s.delay));
   }
 
   // The command for this cycle.
@@ -513,6 +531,7 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
   holding = fallback;
   guard.commit(effective);
   remember(effective);
+  prev_wire = last_wire;
   last_wire = applied;
 
   std::size_t n = 0;

@@ -29,9 +29,11 @@
 // correction). The client compares it every cycle with its own last commands (within
 // `aspos_tolerance_deg` and `aspos_max_lag_cycles`) and decides within a few moving cycles whether
 // it tracks the corrections (AsposTracking, one event). Only an <ASPos> that tracks them with no
-// lag re-bases the guard after a held (late) correction and is published as `commanded`; otherwise
+// lag says which correction the controller applied and is published as `commanded`; otherwise
 // the guard keeps the client's own command history and `commanded` is the command sent, so a
-// controller that reports no usable ASPos never makes a feasible trajectory refused.
+// controller that reports no usable ASPos never makes a feasible trajectory refused. A held
+// (late) correction re-bases the guard on what was applied: seen in such an <ASPos>, else in the
+// controller's <Delay> (the cycle that counts a late reply keeps the previous correction).
 //
 // Timing: the reply is built and sent on the receiving thread right after the datagram is read;
 // arrival (the kernel's receive time stamp, on CLOCK_MONOTONIC) -> sendto() return goes into a
