@@ -2,6 +2,7 @@
 // senders, IPOC going backwards, refused segments, the Delay counter and the reply format.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <functional>
@@ -10,6 +11,7 @@
 #include <string>
 
 #include "kuka_test_util.h"
+#include "topspin/kuka/controller_period.h"
 
 using namespace topspin::kuka;
 using namespace topspin::kuka::test;
@@ -249,6 +251,76 @@ void expect_streamed_as_planned(const AsposRun& r) {
   EXPECT_EQ(r.stats.rebased_cycles, 0u) << events_text(r.events);
   EXPECT_EQ(r.stats.held_cycles, 1u) << events_text(r.events);  // the first datagram (no segment yet)
   EXPECT_EQ(r.stats.malformed_datagrams, 0u) << events_text(r.events);
+}
+
+// The same hold by a controller whose <ASPos> cannot say it (absent, or frozen at the start
+// pose): its <Delay> counts the late reply, and the client continues from the held correction.
+// Without that the next command jumped by two cycles of motion from the held pose (a controller
+// acceleration violation of 2 v / T caused by the client, after the v / T of the hold itself).
+TEST(RsiClient, AHeldCorrectionCountedInDelayRebasesTheChecksWithoutAspos) {
+  for (const bool frozen : {false, true}) {
+    SCOPED_TRACE(frozen ? "ASPos frozen" : "ASPos absent");
+    RsiClient client(loopback_client_options());
+    client.start();
+    FakeController ctl(client.local_port());
+    auto send = [&](std::uint64_t ipoc, const Wire6& aipos, std::int64_t delay) {
+      RsiRobotState s;
+      s.aipos = aipos;
+      s.aspos = kStart;
+      s.rist = s.rsol = {445, 0, 890, 0, 90, 0};
+      s.ipoc = ipoc;
+      s.delay = delay;
+      s.present = frozen ? kRobAll : (kRobAll & ~static_cast<unsigned>(kRobASPos));
+      std::array<char, 2048> buf;
+      std::size_t n = 0;
+      EXPECT_TRUE(RsiCodec(RsiProtocolOptions{}).encode_rob(s, buf, n).ok());
+      ctl.send_raw(std::string_view(buf.data(), n));
+    };
+    send(100, kStart, 0);
+    ASSERT_TRUE(ctl.reply());
+    ASSERT_TRUE(wait_until([&] { return client.state().valid; }, 1.0));
+    const JointVector start = wire_to_joints(kStart, AxisConvention{});
+    const double T = 0.004, a_limit = topspin::domain::kr6r900sixx_joint_limits().acceleration_max[1];
+    // A2 accelerating at 20 % of its limit; the reply to cycle 4 is late. The hold is then an
+    // acceleration of 0.7 a_max (within the limit), and the next planned point after the held
+    // one would be 2 a_max: every violation here would be the client's.
+    SetpointSegment seg;
+    seg.first_ipoc = 104;
+    for (int i = 0; i < 30; ++i) {
+      JointVector q = start;
+      q[1] += 0.5 * 0.2 * a_limit * (i + 1) * (i + 1) * T * T;
+      seg.points.push_back(q);
+    }
+    ASSERT_TRUE(client.submit_segment(seg).accepted);
+    Wire6 applied = kStart;
+    std::int64_t delay = 0;
+    bool late = false;
+    std::vector<double> a2;
+    for (int i = 0; i < 20; ++i) {
+      if (late) ++delay;  // the cycle that found no reply keeps the correction and counts it
+      send(104 + 4 * static_cast<std::uint64_t>(i), applied, delay);
+      a2.push_back(applied[1]);
+      auto r = ctl.reply();
+      ASSERT_TRUE(r);
+      late = i == 4;
+      if (late) continue;
+      for (std::size_t k = 0; k < 6; ++k) applied[k] = kStart[k] + r->values[k];
+    }
+    ASSERT_TRUE(wait_until([&] { return client.state().cycle >= 21; }, 1.0));
+    const std::vector<RsiEvent> events = client.drain_events();
+    EXPECT_EQ(client.stats().rebased_cycles, 1u) << events_text(events);
+    EXPECT_EQ(client.stats().missed_cycles, 1u);
+    EXPECT_EQ(count_kind(events, RsiEventKind::kCommandNotApplied), 1) << events_text(events);
+    // a2[i]: what the controller applied in cycle i (the reply to cycle i - 1); the hold is
+    // a2[5] == a2[4]. Every second difference, the hold's included, is within the limit.
+    ASSERT_EQ(a2[5], a2[4]);
+    EXPECT_GT(a2[4], a2[3]);
+    for (std::size_t k = 2; k < a2.size(); ++k) {
+      const double a = (a2[k] - 2 * a2[k - 1] + a2[k - 2]) * kRadPerDeg / (T * T);
+      EXPECT_LE(std::abs(a), a_limit * 1.001) << "cycle " << k;
+    }
+    client.stop();
+  }
 }
 
 // A controller that echoes the start pose in <ASPos> and applies the corrections to AIPos only:
@@ -502,6 +574,74 @@ TEST(RsiClient, UnsafeSegmentsAreRefusedWithTheReason) {
   ASSERT_TRUE(reply);
   for (double v : reply->values) EXPECT_EQ(v, 0.0);
   client.stop();
+}
+
+// The time mapping's step from a scripted arrival sequence: a controller at `period` (s) whose
+// cycle k leaves at k * period + j_k (j_k uniform in +-jitter, seeded), received 0.1 ms later, and
+// the datagrams in `stalled` delivered `stall` (s) late by the host.
+ControllerPeriodEstimator scripted(double period, double jitter, const std::vector<int>& stalled, double stall, int n = 512) {
+  ControllerPeriodEstimator e(0.004, 4);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> j(-jitter, jitter);
+  for (int k = 0; k < n; ++k) {
+    double t = 1.0 + k * period + j(rng) + 1e-4;
+    if (std::find(stalled.begin(), stalled.end(), k) != stalled.end()) t += stall;
+    e.add(1000 + 4 * static_cast<std::uint64_t>(k), t);
+  }
+  return e;
+}
+
+// A controller at 3.9 ms: the step is its period, on the short side by at most the uncertainty,
+// also when the host delivered some datagrams 8 ms late - the newest one among them. The slope
+// between the window's end points, as the mapping measured it before, is then longer than the
+// controller's period: the setpoints fell late while the robot moved and the mapping re-locked.
+TEST(ControllerPeriod, AFastControllerGivesAStepNoLongerThanItsPeriodDespiteLateArrivals) {
+  const std::vector<int> stalled = {3, 100, 250, 251, 400, 511};
+  const ControllerPeriodEstimator e = scripted(0.0039, 0.0002, stalled, 0.008);
+  double p = 0, u = 0;
+  ASSERT_TRUE(e.period(p, u));
+  EXPECT_NEAR(p, 0.0039, 0.0039 * u);
+  EXPECT_LE(e.step(), 0.0039);
+  EXPECT_GE(e.step(), 0.0039 * (1 - 3 * u));
+  // What the end points give (the previous measurement): longer than the period.
+  const double end_points = (1.0 + 511 * 0.0039 + 0.008 - (1.0 + 0)) / 511;
+  EXPECT_GT(end_points * (1 - 1.0 / 511), 0.0039);
+  // Without stalls and with the largest jitter the simulator allows here.
+  EXPECT_LE(scripted(0.0039, 0.0003, {}, 0).step(), 0.0039);
+  EXPECT_GE(scripted(0.0039, 0.0003, {}, 0).step(), 0.0039 * 0.99);
+}
+
+// The cycle and slower controllers keep the cycle as the step (every planner point executed once),
+// with jitter and stalls; so does a window too short to tell.
+TEST(ControllerPeriod, TheCycleOrASlowerControllerKeepsTheCycle) {
+  const std::vector<int> stalled = {10, 300, 511};
+  EXPECT_EQ(scripted(0.004, 0, {}, 0).step(), 0.004);
+  EXPECT_EQ(scripted(0.004, 0.0003, stalled, 0.008).step(), 0.004);
+  EXPECT_EQ(scripted(0.0041, 0.0003, stalled, 0.008).step(), 0.004);
+  EXPECT_EQ(scripted(0.0039, 0.0002, {}, 0, 15).step(), 0.004);  // 15 datagrams: not measured yet
+  // 3.9 ms over 20 datagrams: 0.1 ms per cycle is within the uncertainty of 15 cycles.
+  EXPECT_EQ(scripted(0.0039, 0.0002, {}, 0, 20).step(), 0.004);
+}
+
+// Arrivals seen only at the caller's own 4 ms ticks (virtual time: the latest datagram per tick),
+// and a new session (the IPOC starts again) restarts the measurement.
+TEST(ControllerPeriod, ArrivalsSeenAtTicksAndANewSession) {
+  ControllerPeriodEstimator e(0.004, 4);
+  std::uint64_t last = 0;
+  for (int tick = 1; tick <= 600; ++tick) {
+    const double t = tick * 0.004;
+    const std::uint64_t k = static_cast<std::uint64_t>(std::floor(t / 0.0039 + 1e-9));  // latest cycle sent by t
+    if (k == last) continue;
+    last = k;
+    e.add(4 * k, t);
+  }
+  double p = 0, u = 0;
+  ASSERT_TRUE(e.period(p, u));
+  EXPECT_LE(e.step(), 0.0039);
+  EXPECT_GE(e.step(), 0.0039 * (1 - 3 * u));
+  e.add(8, 10.0);
+  EXPECT_EQ(e.size(), 1u);
+  EXPECT_EQ(e.step(), 0.004);
 }
 
 TEST(RsiClient, OptionsAreValidated) {

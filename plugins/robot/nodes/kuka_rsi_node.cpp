@@ -35,7 +35,8 @@
 // only when it comes no closer to an obstacle than the point before it, so the planner can lead
 // the robot out (summary: escape_points) but never deeper in.
 // Summary keys: cycles, missed_cycles, aspos_tracking (true | false | null: undecided), reply_time_p50/p99/p999/max_us, refused_setpoints (and
-// refused_segments, refused_commands), held_cycles, late_setpoints, host_stalls, the reply-time
+// refused_segments, refused_commands), held_cycles, rebased_cycles, late_setpoints, clock_resyncs (mapping
+// changed while standing), clock_relocks (locked again in motion), host_stalls, the reply-time
 // histogram, ...
 //
 // Clocks: in real time the node polls the client every `poll_period`; in virtual time it reads
@@ -44,7 +45,6 @@
 // published that cycle) - so the same graph and seed give the same streams (docs/robot.md).
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <map>
 #include <memory>
 #include <optional>
@@ -54,6 +54,7 @@
 #include <topspin/plugin.h>
 
 #include "robot_nodes.h"
+#include "topspin/kuka/controller_period.h"
 #include "topspin/kuka/realtime.h"
 #include "topspin/kuka/rsi_client.h"
 #include "topspin/kuka/rsi_config.h"
@@ -162,6 +163,7 @@ class KukaRsiNode final : public Node {
     }
     o.ipoc_increment = static_cast<std::uint64_t>(p.integer("ipoc_increment"));
     increment_ = o.ipoc_increment;
+    period_ = kuka::ControllerPeriodEstimator(cycle_, increment_);
     // A virtual-time run may pause for any length of real time between cycles: no session end.
     o.session_timeout_s = ctx.realtime() ? p.real("session_timeout") : 1e6;
     o.reply_budget_s = p.real("reply_budget_us") * 1e-6;
@@ -277,6 +279,7 @@ class KukaRsiNode final : public Node {
     ctx.report("host_stalls", st.host_stalls);
     ctx.report("max_wakeup_latency_us", st.max_wakeup_latency_us);
     ctx.report("clock_resyncs", resyncs_);
+    ctx.report("clock_relocks", relocks_);
     ctx.report("states", states_);
     ctx.report("ignored_targets", ignored_targets_);
     ctx.report("virtual_wait_timeouts", wait_timeouts_);
@@ -319,22 +322,13 @@ class KukaRsiNode final : public Node {
     return tau_t_ + n * step_;
   }
 
-  // The step tau may take: the controller's period measured from the arrivals of the last (up to
-  // 512) datagrams when it is shorter than the cycle by more than the measurement's uncertainty
-  // (one cycle over the time spanned: virtual time sees the arrivals at its own ticks), made
-  // shorter by that uncertainty (a step too short only leaves the robot a little behind, one too
-  // long makes setpoints late); else the cycle.
+  // The step tau may take: the cycle, or the controller's period measured from the arrivals of
+  // the last 512 datagrams when it is shorter, made shorter by the measurement's uncertainty
+  // (kuka::ControllerPeriodEstimator: robust to the few datagrams a loaded host delivers late).
   void observe_period(const kuka::RsiCycleState& st, double t) {
-    if (!arrivals_.empty() && (st.session != last_.session || st.ipoc <= arrivals_.back().first)) arrivals_.clear();
-    arrivals_.emplace_back(st.ipoc, t);
-    if (arrivals_.size() > 512) arrivals_.pop_front();
-    period_step_ = cycle_;
-    if (arrivals_.size() < 16) return;
-    const double cycles = static_cast<double>(arrivals_.back().first - arrivals_.front().first) / static_cast<double>(increment_);
-    const double span = arrivals_.back().second - arrivals_.front().second;
-    if (!(cycles > 0) || !(span > 0)) return;
-    const double period = span / cycles, u = std::max(1e-3, cycle_ / span);
-    if (period < cycle_ * (1 - u)) period_step_ = std::max(period * (1 - u), 0.75 * cycle_);
+    if (have_state_ && st.session != last_.session) period_.reset();
+    period_.add(st.ipoc, t);
+    period_step_ = period_.step();
   }
 
   // While the robot stands and the points ahead are that standing pose, the mapping may change
@@ -462,7 +456,7 @@ class KukaRsiNode final : public Node {
       pending_.clear();
     }
     observe_period(st, t);
-    if (map_valid_ && ctx.realtime()) check_drift(t, st);
+    if (map_valid_ && ctx.realtime()) check_drift(ctx, t, st);
     update_step(t, st);
     last_ = st;
     last_time_ = t;
@@ -473,19 +467,20 @@ class KukaRsiNode final : public Node {
     submit(ctx);  // drops what is now past; resubmits the rest (never waits)
   }
 
-  // A real controller's clock drifts against the PC's: when the datagrams arrive consistently
-  // more than 3/4 cycle away from where the locked mapping puts them, lock it again.
   // A real controller's clock drifts against the PC's. Datagrams consistently more than 3/4 cycle
   // earlier than tau puts them would make the setpoints late: lock the mapping again (the robot
   // holds, the planner restarts). Later ones only mean a controller slower than the cycle: every
   // point is still executed, and update_step re-anchors once the robot stands.
-  void check_drift(double t, const kuka::RsiCycleState& st) {
+  void check_drift(NodeContext& ctx, double t, const kuka::RsiCycleState& st) {
     drift_count_ = t - tau_of(st.ipoc) < -0.75 * cycle_ ? drift_count_ + 1 : 0;
     if (drift_count_ >= 25) {
       map_valid_ = false;
       pending_.clear();
       drift_count_ = 0;
       ++resyncs_;
+      ++relocks_;
+      ctx.log().warn("RSI: the controller's datagrams arrive {:.2f} ms before their setpoints' time: mapping locked again "
+                     "(the robot holds, the planner restarts)", (tau_of(st.ipoc) - t) * 1e3);
     }
   }
 
@@ -538,10 +533,10 @@ class KukaRsiNode final : public Node {
   double tau_t_ = 0, step_ = 0.004, period_step_ = 0.004;
   std::uint64_t tau_ipoc_ = 0, map_session_ = 0;
   int drift_count_ = 0;
-  std::deque<std::pair<std::uint64_t, double>> arrivals_;  // (IPOC, run-clock time) of recent datagrams
+  kuka::ControllerPeriodEstimator period_{0.004, 4};      // from the datagrams' arrivals
   std::map<double, domain::JointVector> pending_;          // the planner's points by time
 
-  std::int64_t setpoints_ = 0, late_setpoints_ = 0, segments_ = 0, no_session_ = 0, resyncs_ = 0, states_ = 0,
+  std::int64_t setpoints_ = 0, late_setpoints_ = 0, segments_ = 0, no_session_ = 0, resyncs_ = 0, relocks_ = 0, states_ = 0,
                ignored_targets_ = 0, wait_timeouts_ = 0, logged_ = 0;
 };
 
