@@ -32,7 +32,28 @@ inline PortSpec port(std::string name, std::string type, bool optional = false, 
   return PortSpec{std::move(name), std::move(type), "", optional, fan_in};
 }
 
-class FakeTypes final : public NodeTypeRegistry {
+// A registry of SpecFactory node types; the test registries add their types in the constructor.
+class SpecRegistry : public NodeTypeRegistry {
+ public:
+  const NodeFactory* find(std::string_view type) const override {
+    for (const auto& f : factories_)
+      if (f->spec().type() == type) return f.get();
+    return nullptr;
+  }
+  std::vector<std::string> type_names() const override {
+    std::vector<std::string> out;
+    for (const auto& f : factories_) out.push_back(f->spec().type());
+    return out;
+  }
+
+ protected:
+  void add(NodeSpec spec) { factories_.push_back(std::make_unique<SpecFactory>(std::move(spec))); }
+
+ private:
+  std::vector<std::unique_ptr<NodeFactory>> factories_;
+};
+
+class FakeTypes final : public SpecRegistry {
  public:
   FakeTypes() {
     add(NodeSpec("test/Ticker", "Publishes a Scalar every period.")
@@ -74,21 +95,6 @@ class FakeTypes final : public NodeTypeRegistry {
             .param(ParamSpec::integer("retries", 3).range(0, 10))
             .param(ParamSpec::path("cache", "cache")));
   }
-
-  const NodeFactory* find(std::string_view type) const override {
-    for (const auto& f : factories_)
-      if (f->spec().type() == type) return f.get();
-    return nullptr;
-  }
-  std::vector<std::string> type_names() const override {
-    std::vector<std::string> out;
-    for (const auto& f : factories_) out.push_back(f->spec().type());
-    return out;
-  }
-
- private:
-  void add(NodeSpec spec) { factories_.push_back(std::make_unique<SpecFactory>(std::move(spec))); }
-  std::vector<std::unique_ptr<NodeFactory>> factories_;
 };
 
 }  // namespace topspin::graph_test

@@ -15,7 +15,7 @@ std::vector<ParamSpec> plate_group(double width_default = 1.0) {
 }
 
 // Two node types that share the "plate" group; a third declares it with another default.
-class SharedTypes final : public NodeTypeRegistry {
+class SharedTypes final : public SpecRegistry {
  public:
   SharedTypes() {
     NodeSpec a("test/PlateSource", "Publishes Scalars.");
@@ -35,20 +35,6 @@ class SharedTypes final : public NodeTypeRegistry {
     c.shared_params("plate", plate_group(2.0));
     add(std::move(c));
   }
-  const NodeFactory* find(std::string_view type) const override {
-    for (const auto& f : factories_)
-      if (f->spec().type() == type) return f.get();
-    return nullptr;
-  }
-  std::vector<std::string> type_names() const override {
-    std::vector<std::string> out;
-    for (const auto& f : factories_) out.push_back(f->spec().type());
-    return out;
-  }
-
- private:
-  void add(NodeSpec spec) { factories_.push_back(std::make_unique<SpecFactory>(std::move(spec))); }
-  std::vector<std::unique_ptr<NodeFactory>> factories_;
 };
 
 const SharedTypes& shared_types() {

@@ -132,8 +132,7 @@ bool consistent_with_board(const std::vector<Eigen::Vector2d>& centres, const Ci
 
 }  // namespace
 
-std::optional<std::vector<Eigen::Vector2d>> detect_circle_grid(const cv::Mat& image, const CircleGridSpec& spec) {
-  if (image.empty()) return std::nullopt;
+cv::Mat to_grey_8bit(const cv::Mat& image) {
   cv::Mat grey;
   if (image.channels() == 3) {
     cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
@@ -142,13 +141,22 @@ std::optional<std::vector<Eigen::Vector2d>> detect_circle_grid(const cv::Mat& im
   } else if (image.channels() == 1) {
     grey = image;
   } else {
-    return std::nullopt;
+    return {};
   }
   if (grey.depth() != CV_8U) {
     double lo = 0, hi = 0;
     cv::minMaxLoc(grey, &lo, &hi);
-    grey.convertTo(grey, CV_8U, hi > lo ? 255.0 / (hi - lo) : 1.0, hi > lo ? -lo * 255.0 / (hi - lo) : 0.0);
+    cv::Mat g8;
+    grey.convertTo(g8, CV_8U, hi > lo ? 255.0 / (hi - lo) : 1.0, hi > lo ? -lo * 255.0 / (hi - lo) : 0.0);
+    grey = g8;
   }
+  return grey;
+}
+
+std::optional<std::vector<Eigen::Vector2d>> detect_circle_grid(const cv::Mat& image, const CircleGridSpec& spec) {
+  if (image.empty()) return std::nullopt;
+  const cv::Mat grey = to_grey_8bit(image);
+  if (grey.empty()) return std::nullopt;
   cv::SimpleBlobDetector::Params params;
   params.minArea = 8;        // circles of ~3 px diameter far away
   params.maxArea = 200000;   // close-ups

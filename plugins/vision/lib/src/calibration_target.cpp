@@ -94,27 +94,6 @@ double parse_length(const std::string& text, int field, const char* what, const 
   return v;
 }
 
-cv::Mat to_grey(const cv::Mat& image) {
-  cv::Mat grey;
-  if (image.channels() == 3) {
-    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  } else if (image.channels() == 4) {
-    cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
-  } else if (image.channels() == 1) {
-    grey = image;
-  } else {
-    return {};
-  }
-  if (grey.depth() != CV_8U) {
-    double lo = 0, hi = 0;
-    cv::minMaxLoc(grey, &lo, &hi);
-    cv::Mat g8;
-    grey.convertTo(g8, CV_8U, hi > lo ? 255.0 / (hi - lo) : 1.0, hi > lo ? -lo * 255.0 / (hi - lo) : 0.0);
-    grey = g8;
-  }
-  return grey;
-}
-
 // Mean grey level in a small disc around p (clipped to the image); -1 if outside.
 double patch_mean(const cv::Mat& grey, const cv::Point2f& p, double radius) {
   const int r = std::max(1, static_cast<int>(std::lround(radius)));
@@ -332,7 +311,7 @@ BoardSpec parse_board_spec(const std::string& text) {
 BoardDetection detect_board(const cv::Mat& image, const BoardSpec& spec, const BoardDetectOptions& options) {
   spec.validate();
   BoardDetection out;
-  const cv::Mat grey = image.empty() ? cv::Mat() : to_grey(image);
+  const cv::Mat grey = image.empty() ? cv::Mat() : to_grey_8bit(image);
   if (grey.empty()) {
     out.reason = "empty or unsupported image";
     return out;

@@ -65,6 +65,10 @@ struct CircleGridSpec {
 // right-handed as seen from the printed side (the grid's mirror symmetry i -> rows-1-i would
 // otherwise let two cameras label one board differently); and a consistency check (a homography
 // must reproduce every centre within 15 % of the neighbour spacing). Any failure: nullopt.
+// An 8-bit single-channel view or copy of a grey, BGR or BGRA image (other depths stretched to
+// 0..255): what every board detector works on. Empty for any other channel count.
+cv::Mat to_grey_8bit(const cv::Mat& image);
+
 std::optional<std::vector<Eigen::Vector2d>> detect_circle_grid(const cv::Mat& image, const CircleGridSpec& spec);
 
 struct BoardRenderOptions {
