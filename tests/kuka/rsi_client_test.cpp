@@ -60,6 +60,20 @@ class FakeController {
 
 const Wire6 kStart = {0, -90, 90, 0, 45, 0};
 
+// A2 accelerating from rest at `fraction` of its acceleration limit, one point per 4 ms cycle from
+// IPOC 104 (the first cycle after the session's start datagram and reply).
+SetpointSegment accelerating_a2(const JointVector& start, double fraction, int cycles) {
+  const double T = 0.004, a_limit = topspin::domain::kr6r900sixx_joint_limits().acceleration_max[1];
+  SetpointSegment seg;
+  seg.first_ipoc = 104;
+  for (int i = 0; i < cycles; ++i) {
+    JointVector q = start;
+    q[1] += 0.5 * fraction * a_limit * (i + 1) * (i + 1) * T * T;
+    seg.points.push_back(q);
+  }
+  return seg;
+}
+
 TEST(RsiClient, AnswersEveryDatagramEchoingTheIpocAndHoldsWithoutSetpoints) {
   RsiClient client(loopback_client_options());
   client.start();
@@ -138,13 +152,7 @@ TEST(RsiClient, AfterAHeldCorrectionTheNextCommandStartsFromWhatWasApplied) {
   const JointVector start = wire_to_joints(kStart, AxisConvention{});
   const double T = 0.004, a_limit = topspin::domain::kr6r900sixx_joint_limits().acceleration_max[1];
   // A2 accelerating at 80 % of its limit for 30 cycles.
-  SetpointSegment seg;
-  seg.first_ipoc = 104;
-  for (int i = 0; i < 30; ++i) {
-    JointVector q = start;
-    q[1] += 0.5 * 0.8 * a_limit * (i + 1) * (i + 1) * T * T;
-    seg.points.push_back(q);
-  }
+  const SetpointSegment seg = accelerating_a2(start, 0.8, 30);
   ASSERT_TRUE(client.submit_segment(seg).accepted);
   // The controller: at cycle i it reports (and has applied) applied[i]; the reply to cycle 10
   // comes too late, so at cycle 11 it keeps the correction of cycle 10.
@@ -199,14 +207,7 @@ AsposRun run_with_aspos(const std::function<std::optional<Wire6>(const std::vect
   EXPECT_TRUE(ctl.reply());
   EXPECT_TRUE(wait_until([&] { return client.state().valid; }, 1.0));
   const JointVector start = wire_to_joints(kStart, AxisConvention{});
-  const double T = 0.004, a_limit = topspin::domain::kr6r900sixx_joint_limits().acceleration_max[1];
-  SetpointSegment seg;
-  seg.first_ipoc = 104;
-  for (int i = 0; i < 40; ++i) {
-    JointVector q = start;
-    q[1] += 0.5 * 0.8 * a_limit * (i + 1) * (i + 1) * T * T;
-    seg.points.push_back(q);
-  }
+  const SetpointSegment seg = accelerating_a2(start, 0.8, 40);
   EXPECT_TRUE(client.submit_segment(seg).accepted);
   AsposRun out;
   Wire6 applied = kStart;
@@ -284,13 +285,7 @@ TEST(RsiClient, AHeldCorrectionCountedInDelayRebasesTheChecksWithoutAspos) {
     // A2 accelerating at 20 % of its limit; the reply to cycle 4 is late. The hold is then an
     // acceleration of 0.7 a_max (within the limit), and the next planned point after the held
     // one would be 2 a_max: every violation here would be the client's.
-    SetpointSegment seg;
-    seg.first_ipoc = 104;
-    for (int i = 0; i < 30; ++i) {
-      JointVector q = start;
-      q[1] += 0.5 * 0.2 * a_limit * (i + 1) * (i + 1) * T * T;
-      seg.points.push_back(q);
-    }
+    const SetpointSegment seg = accelerating_a2(start, 0.2, 30);
     ASSERT_TRUE(client.submit_segment(seg).accepted);
     Wire6 applied = kStart;
     std::int64_t delay = 0;
