@@ -216,6 +216,13 @@ RsiConfigResult protocol_options_from(const RsiEthernetConfig& c, CorrectionMode
   if (!(required & (kRobASPos | kRobAIPos)))
     return fail("RSI Ethernet config: SEND must contain DEF_ASPos or DEF_AIPos (the client needs the start pose)");
   out.required_rob_elements = required;
+  // What the config sets must also be usable by the codec (a SENTYPE too long or with control
+  // characters): refuse the file here, naming it, rather than fail later at the session's start.
+  try {
+    out.validate();
+  } catch (const std::invalid_argument& e) {
+    return fail(std::string("RSI Ethernet config: ") + e.what());
+  }
   return {};
 }
 
