@@ -3,7 +3,8 @@
 //
 // Order of the checks (later ones skip what earlier ones found broken, so one mistake gives one
 // error, not a cascade): settings; nodes (name, keys, type, parameters, dynamic ports); edges
-// (keys, endpoints, ports, direction, queue/policy/delay); duplicate edges and fan-in; port
+// (keys, endpoints, ports, direction, queue/policy/delay); duplicate edges and fan-in; the node
+// types' rules over parameters and connections (NodeSpec::rule); port
 // types (unification, see graph_types.h); unconnected required inputs; cycles without a delay;
 // warnings.
 #include <fmt/format.h>
@@ -61,6 +62,8 @@ struct NodeState {
   bool types_ok = false;
   int edges = 0;
   bool troubled = false;  // an error about its params or ports was reported: skip inferences about it
+  bool bad_endpoint = false;  // an edge names a port it lacks: which ports are connected is unknown
+  Loc params_loc;             // where its rules' errors point (the params: key, else the node)
   std::string label() const { return fmt::format("node {} ({})", quote(entry->name), type); }
 };
 
@@ -94,6 +97,7 @@ class Validator {
     for (std::size_t i = 0; i < nodes_.size(); ++i) node_index_.emplace(nodes_[i].entry->name, static_cast<int>(i));
     for (const auto& entry : doc_.edges) check_edge(*entry.body);
     check_connections();
+    check_node_rules();
     check_types();
     check_required_inputs();
     check_cycles();
@@ -393,14 +397,7 @@ class Validator {
       ns.params_doc[ps.name()] = param_value_to_json(*value);
       ns.params.set(ps.name(), std::move(*value));
     }
-    if (ok) {
-      try {
-        spec.check_rules(ns.params);
-      } catch (const std::exception& e) {
-        diags_.error(params_loc, fmt::format("{}: {}", ns.label(), e.what()));
-        ok = false;
-      }
-    }
+    ns.params_loc = params_loc;
     ns.params_ok = ok;
     if (!ok) ns.troubled = true;
     if (ok) {
@@ -641,6 +638,7 @@ class Validator {
       return ep;
     }
     ns.troubled = true;
+    ns.bad_endpoint = true;
     auto names_of = [](const std::vector<PortSpec>& ports) {
       std::vector<std::string> out;
       for (const auto& p : ports) out.push_back(p.name);
@@ -684,6 +682,29 @@ class Validator {
                                            "connected from {}.{} at {}",
                                            quote(e.def.to_node + "." + e.to.port), nodes_[e.to.node].label(),
                                            first.def.from_node, first.def.from_port, line_of(first.loc, e.loc)));
+      }
+    }
+  }
+
+  // The node types' rules (NodeSpec::rule) over the parameters and the connected ports, for every
+  // node whose parameters are valid and whose ports are known. A rule that asks about connections
+  // of a node with a broken edge is skipped: that edge was reported, and guessing would cascade.
+  void check_node_rules() {
+    std::vector<std::vector<std::string>> connected(nodes_.size());
+    for (const EdgeState& e : edges_) {
+      if (e.from.ok) connected[e.from.node].push_back(e.from.port);
+      if (e.to.ok) connected[e.to.node].push_back(e.to.port);
+    }
+    for (std::size_t i = 0; i < nodes_.size(); ++i) {
+      NodeState& ns = nodes_[i];
+      if (!ns.factory || !ns.params_ok || !ns.ports_known) continue;
+      const RuleContext context(ns.spec, ns.params, ns.bad_endpoint ? nullptr : &connected[i]);
+      try {
+        ns.factory->spec().check_rules(context);
+      } catch (const RuleContext::Undetermined&) {
+      } catch (const std::exception& e) {
+        diags_.error(ns.params_loc, fmt::format("{}: {}", ns.label(), e.what()));
+        ns.troubled = true;
       }
     }
   }

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <stdexcept>
 
 #include "topspin/node.h"
@@ -48,12 +49,29 @@ NodeSpec& NodeSpec::doc(std::string text) {
   doc_ = std::move(text);
   return *this;
 }
-NodeSpec& NodeSpec::rule(ParamRule fn) {
+NodeSpec& NodeSpec::rule(NodeRule fn) {
+  if (!fn) throw std::logic_error("node type '" + type_ + "': empty rule");
   rules_.push_back(std::move(fn));
   return *this;
 }
-void NodeSpec::check_rules(const Params& params) const {
-  for (const auto& r : rules_) r(params);
+NodeSpec& NodeSpec::rule(ParamRule fn) {
+  if (!fn) throw std::logic_error("node type '" + type_ + "': empty rule");
+  rules_.push_back([fn = std::move(fn)](const RuleContext& c) { fn(c.params()); });
+  return *this;
+}
+void NodeSpec::check_rules(const RuleContext& context) const {
+  for (const auto& r : rules_) r(context);
+}
+
+RuleContext::RuleContext(const NodeSpec& spec, const Params& params, const std::vector<std::string>* connected)
+    : spec_(spec), params_(params), connected_(connected) {}
+
+bool RuleContext::connected(std::string_view port) const {
+  if (!spec_.find_input(port) && !spec_.find_output(port))
+    throw std::logic_error("a rule of node type '" + spec_.type() + "' asks whether port '" + std::string(port) +
+                           "' is connected, but the type declares no such port");
+  if (!connected_) throw Undetermined{};
+  return std::find(connected_->begin(), connected_->end(), port) != connected_->end();
 }
 NodeSpec& NodeSpec::dynamic_ports(DynamicPorts fn) {
   dynamic_ports_ = std::move(fn);

@@ -49,11 +49,14 @@ template <class T>
 struct PortTraits {
   using Payload = T;
   static std::string type_name() { return std::string(T::kTypeName); }
+  // Registers the payload's type with the registry (see NodeSpec::input).
+  static void register_type() { (void)message_type<T>(); }
 };
 template <class T>
 struct PortTraits<BundleOf<T>> {
   using Payload = Bundle;
   static std::string type_name() { return bundle_type_name(T::kTypeName); }
+  static void register_type() { (void)message_type<T>(); }
 };
 
 // Declared as static constexpr members of a node class:
@@ -85,9 +88,37 @@ struct PortSpec {
 class NodeSpec;
 // Ports that depend on parameter values (a synchroniser's inputs, a replay's recorded topics).
 using DynamicPorts = std::function<void(const Params&, NodeSpec&)>;
-// A rule over several parameters (a < b, a choice that needs another parameter set). Throws
-// std::invalid_argument with a message that names the parameters; the validator reports it with the
-// node's name and location, so configure() never has to.
+
+// What a node rule sees of a graph: the node's validated parameters, and which of its ports
+// (inputs and outputs, dynamic ones included) have at least one edge.
+class RuleContext {
+ public:
+  // `connected`: the ports with an edge; nullptr when the validator could not tell (an edge of
+  // the node names a port it lacks: reported already, so a rule that asks is skipped, not run on
+  // a guess). `spec`: the node type, resolved for `params`.
+  RuleContext(const NodeSpec& spec, const Params& params, const std::vector<std::string>* connected);
+  const Params& params() const { return params_; }
+  // Whether the input or output `port` has an edge. Asking for a port the node type does not
+  // declare is a programming error (std::logic_error).
+  bool connected(std::string_view port) const;
+
+  // Thrown by connected() when the validator could not tell; only the validator catches it.
+  struct Undetermined {};
+
+ private:
+  const NodeSpec& spec_;
+  const Params& params_;
+  const std::vector<std::string>* connected_;
+};
+
+// A rule over a node's parameters and its connections that no single ParamSpec can express
+// (a < b, a choice that needs another parameter set, "connect robot_state or racket, not both").
+// It throws std::invalid_argument with a message that names the parameters (or ports); the
+// validator reports it with the node's name and location, so configure() never has to. Every rule
+// of a node type that depends only on parameter values and connections belongs here: a graph that
+// validates never fails at configure for it.
+using NodeRule = std::function<void(const RuleContext&)>;
+// The same for a rule that reads only parameters.
 using ParamRule = std::function<void(const Params&)>;
 
 class NodeSpec {
@@ -96,13 +127,18 @@ class NodeSpec {
   // `type` is "plugin/Name" (e.g. "estimation/Ekf"); `summary` is one line.
   NodeSpec(std::string type, std::string summary);
 
+  // A typed port registers its message type when the spec is built, i.e. while its plugin
+  // registers, so the registry compares the plugin's definition with every other plugin's
+  // before any packet flows (MessageRegistry::add).
   template <class T>
   NodeSpec& input(const Input<T>& port) {
+    PortTraits<T>::register_type();
     return add_input(PortSpec{std::string(port.name), PortTraits<T>::type_name(), std::string(port.doc),
                               port.optional, false});
   }
   template <class T>
   NodeSpec& output(const Output<T>& port) {
+    PortTraits<T>::register_type();
     return add_output(PortSpec{std::string(port.name), PortTraits<T>::type_name(), std::string(port.doc)});
   }
   NodeSpec& add_input(PortSpec port);
@@ -116,7 +152,11 @@ class NodeSpec {
   NodeSpec& shared_params(const std::string& group, const std::vector<ParamSpec>& params);
   NodeSpec& doc(std::string text);          // longer description (markdown)
   NodeSpec& dynamic_ports(DynamicPorts fn);
-  NodeSpec& rule(ParamRule fn);             // checked by validation once every parameter is valid
+  // Rules checked by validation once every parameter is valid and the edges are known (after the
+  // ports and edges, before the port types), in the order declared; the first one that throws
+  // is reported.
+  NodeSpec& rule(NodeRule fn);
+  NodeSpec& rule(ParamRule fn);
 
   const std::string& type() const { return type_; }
   const std::string& summary() const { return summary_; }
@@ -131,8 +171,9 @@ class NodeSpec {
   const PortSpec* find_input(std::string_view name) const;
   const PortSpec* find_output(std::string_view name) const;
   bool has_dynamic_ports() const { return static_cast<bool>(dynamic_ports_); }
-  // Runs every rule(); throws the first rule's std::invalid_argument.
-  void check_rules(const Params& params) const;
+  // Runs every rule(); throws the first rule's exception.
+  void check_rules(const RuleContext& context) const;
+  std::size_t rule_count() const { return rules_.size(); }
   // The spec with its dynamic ports added for these parameter values (throws on bad values).
   NodeSpec resolved(const Params& params) const;
   Json to_json() const;
@@ -142,7 +183,7 @@ class NodeSpec {
   std::vector<PortSpec> inputs_, outputs_;
   std::vector<ParamSpec> params_;
   std::vector<std::string> shared_groups_;
-  std::vector<ParamRule> rules_;
+  std::vector<NodeRule> rules_;
   DynamicPorts dynamic_ports_;
 };
 
