@@ -20,6 +20,11 @@ target_include_directories(topspin_core PUBLIC
 target_link_libraries(topspin_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt Threads::Threads
   PRIVATE yaml-cpp ${CMAKE_DL_LIBS})
+# Chunk compression of MCAP recordings (Debian's libzstd-dev and liblz4-dev).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOPSPIN_ZSTD REQUIRED IMPORTED_TARGET GLOBAL libzstd)
+pkg_check_modules(TOPSPIN_LZ4 REQUIRED IMPORTED_TARGET GLOBAL liblz4)
+target_link_libraries(topspin_core PRIVATE PkgConfig::TOPSPIN_ZSTD PkgConfig::TOPSPIN_LZ4)
 # glog (Ceres logs through it) is routed into the project's log (src/library_logging.cpp).
 find_package(glog CONFIG QUIET)
 if(TARGET glog::glog)

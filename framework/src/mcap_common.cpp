@@ -2,6 +2,7 @@
 #include <array>
 #include <bit>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 
 #include "topspin/mcap.h"
@@ -88,10 +89,61 @@ std::string_view to_string(McapReadStatus s) {
   return "?";
 }
 
+std::string_view compression_record_name(McapCompression c) {
+  switch (c) {
+    case McapCompression::kNone: return "";
+    case McapCompression::kZstd: return "zstd";
+    case McapCompression::kLz4: return "lz4";
+  }
+  return "";
+}
+
+std::string_view to_string(McapCompression c) {
+  return c == McapCompression::kNone ? std::string_view("none") : compression_record_name(c);
+}
+
+std::optional<McapCompression> parse_compression(std::string_view text) {
+  if (text == "none" || text.empty()) return McapCompression::kNone;
+  if (text == "zstd") return McapCompression::kZstd;
+  if (text == "lz4") return McapCompression::kLz4;
+  return std::nullopt;
+}
+
 std::string encode_packet_json(const Packet& packet) {
   if (packet.type == nullptr || packet.payload == nullptr)
     throw std::invalid_argument("cannot encode an empty packet as JSON");
   return packet.type->to_json(packet.payload.get()).dump(-1, ' ', false, Json::error_handler_t::replace);
+}
+
+std::string encode_recorded_json(const Packet& packet) {
+  if (packet.type == nullptr || packet.payload == nullptr)
+    throw std::invalid_argument("cannot encode an empty packet as JSON");
+  Json j = packet.type->to_json(packet.payload.get());
+  const std::string key(mcap::kStampKey);
+  if (!j.is_object())
+    throw std::invalid_argument("message type '" + packet.type->name + "' does not encode as a JSON object");
+  if (j.contains(key))
+    throw std::invalid_argument("message type '" + packet.type->name + "' has a field '" + key +
+                                "', which the recorded stamp would overwrite");
+  j[key] = packet.stamp.ns;
+  return j.dump(-1, ' ', false, Json::error_handler_t::replace);
+}
+
+Json recorded_schema(const MessageType& type) {
+  Json s = type.schema;
+  const std::string key(mcap::kStampKey);
+  if (!s.is_object()) s = Json::object();
+  Json& props = s["properties"];
+  if (!props.is_object()) props = Json::object();
+  if (props.contains(key))
+    throw std::invalid_argument("message type '" + type.name + "' has a field '" + key +
+                                "', which the recorded stamp would overwrite");
+  props[key] = {{"type", "integer"},
+                {"description", "ns, run clock: the time the data refers to (the packet stamp)"}};
+  Json& req = s["required"];
+  if (!req.is_array()) req = Json::array();
+  req.push_back(key);
+  return s;
 }
 
 }  // namespace topspin

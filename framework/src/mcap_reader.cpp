@@ -13,6 +13,9 @@
 #include <set>
 #include <stdexcept>
 
+#include <lz4frame.h>
+#include <zstd.h>
+
 #include "topspin/mcap.h"
 
 namespace topspin {
@@ -232,6 +235,93 @@ bool split_records(std::string_view bytes, std::vector<RecordView>& out, std::ui
   return true;
 }
 
+// ---- chunk decompression ----------------------------------------------------------------------
+// Both decoders stream into an output buffer that grows with the bytes actually produced (never to
+// more than `declared` + 1, which is how "more output than declared" is detected), so neither a
+// lying size field nor a decompression bomb allocates beyond the limit. Every frame of the input
+// is decoded (writers may emit several); the input must end exactly at a frame boundary.
+
+// Grows `out` (whose first `used` bytes are kept) towards `cap` bytes; false when already there.
+bool grow(std::string& out, std::size_t used, std::size_t cap) {
+  if (out.size() >= cap) return false;
+  const std::size_t next = std::min<std::size_t>(cap, std::max<std::size_t>(out.size() * 2, std::size_t{1} << 16));
+  out.resize(std::max(next, used));
+  return true;
+}
+
+struct ZstdDctx {
+  ZSTD_DCtx* p = ZSTD_createDCtx();
+  ~ZstdDctx() {
+    if (p) ZSTD_freeDCtx(p);
+  }
+};
+struct Lz4Dctx {
+  LZ4F_dctx* p = nullptr;
+  Lz4Dctx() {
+    if (LZ4F_isError(LZ4F_createDecompressionContext(&p, LZ4F_VERSION))) p = nullptr;
+  }
+  ~Lz4Dctx() {
+    if (p) LZ4F_freeDecompressionContext(p);
+  }
+};
+
+// Returns "" on success (out holds exactly the decompressed bytes), else why it failed.
+std::string zstd_decompress(std::string_view in, std::uint64_t declared, std::string& out) {
+  ZstdDctx d;
+  if (!d.p) return "cannot create a zstd decompression context";
+  const std::size_t cap = static_cast<std::size_t>(declared) + 1;
+  out.clear();
+  out.resize(std::min<std::size_t>(cap, std::max<std::size_t>(in.size() * 4, std::size_t{1} << 16)));
+  ZSTD_inBuffer src{in.data(), in.size(), 0};
+  std::size_t used = 0;
+  std::size_t last = 0;  // 0: at a frame boundary
+  while (src.pos < src.size || last != 0) {
+    if (used == out.size() && !grow(out, used, cap)) break;
+    ZSTD_outBuffer dst{out.data() + used, out.size() - used, 0};
+    const std::size_t before_in = src.pos;
+    last = ZSTD_decompressStream(d.p, &dst, &src);
+    if (ZSTD_isError(last)) return std::string("zstd: ") + ZSTD_getErrorName(last);
+    used += dst.pos;
+    if (used > declared) break;
+    if (dst.pos == 0 && src.pos == before_in && used < out.size()) {
+      // No progress with room to spare: the input ends inside a frame.
+      return "the zstd data ends inside a frame";
+    }
+  }
+  if (used > declared) return "decompresses to more than the declared " + std::to_string(declared) + " bytes";
+  if (last != 0) return "the zstd data ends inside a frame";
+  out.resize(used);
+  return {};
+}
+
+std::string lz4_decompress(std::string_view in, std::uint64_t declared, std::string& out) {
+  Lz4Dctx d;
+  if (!d.p) return "cannot create an lz4 decompression context";
+  const std::size_t cap = static_cast<std::size_t>(declared) + 1;
+  out.clear();
+  out.resize(std::min<std::size_t>(cap, std::max<std::size_t>(in.size() * 4, std::size_t{1} << 16)));
+  std::size_t in_pos = 0, used = 0;
+  std::size_t hint = 1;  // != 0: inside a frame (also before the first one)
+  bool any = false;
+  while (in_pos < in.size() || (any && hint != 0)) {
+    if (used == out.size() && !grow(out, used, cap)) break;
+    std::size_t dst_size = out.size() - used;
+    std::size_t src_size = in.size() - in_pos;
+    hint = LZ4F_decompress(d.p, out.data() + used, &dst_size, in.data() + in_pos, &src_size, nullptr);
+    if (LZ4F_isError(hint)) return std::string("lz4: ") + LZ4F_getErrorName(hint);
+    any = true;
+    in_pos += src_size;
+    used += dst_size;
+    if (used > declared) break;
+    if (dst_size == 0 && src_size == 0 && used < out.size()) return "the lz4 data ends inside a frame";
+  }
+  if (used > declared) return "decompresses to more than the declared " + std::to_string(declared) + " bytes";
+  if (!any && declared != 0) return "no lz4 frame";
+  if (any && hint != 0) return "the lz4 data ends inside a frame";
+  out.resize(used);
+  return {};
+}
+
 
 }  // namespace
 
@@ -356,34 +446,73 @@ struct McapReader::Impl {
     McapChunkInfo info;
     std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> per_channel;  // log_time, offset
   };
+  // The uncompressed records of a parsed chunk: ch.records itself, or decompressed into
+  // `storage`. Checks the declared uncompressed size and, unless disabled, the CRC.
+  enum class Records { kOk, kUnsupported, kBad };
+  Records chunk_records(const ChunkView& ch, std::string& storage, std::string_view& records, std::string& why) const {
+    if (ch.uncompressed_size > opt.max_chunk_uncompressed_size) {
+      why = "declares " + std::to_string(ch.uncompressed_size) + " uncompressed bytes, more than the reader's limit of " +
+            std::to_string(opt.max_chunk_uncompressed_size);
+      return Records::kBad;
+    }
+    if (ch.compression.empty()) {
+      if (ch.uncompressed_size != ch.records.size()) {
+        why = "declares " + std::to_string(ch.uncompressed_size) + " uncompressed bytes but holds " +
+              std::to_string(ch.records.size());
+        return Records::kBad;
+      }
+      records = ch.records;
+    } else if (ch.compression == "zstd" || ch.compression == "lz4") {
+      const std::string error = ch.compression == "zstd" ? zstd_decompress(ch.records, ch.uncompressed_size, storage)
+                                                         : lz4_decompress(ch.records, ch.uncompressed_size, storage);
+      if (!error.empty()) {
+        why = "its " + ch.compression + " records (" + std::to_string(ch.records.size()) +
+              " bytes) do not decompress: " + error;
+        return Records::kBad;
+      }
+      if (storage.size() != ch.uncompressed_size) {
+        why = "declares " + std::to_string(ch.uncompressed_size) + " uncompressed bytes but its " + ch.compression +
+              " records decompress to " + std::to_string(storage.size());
+        return Records::kBad;
+      }
+      records = storage;
+    } else {
+      why = "uses compression '" + ch.compression + "', which this reader does not support (it reads zstd and lz4)";
+      return Records::kUnsupported;
+    }
+    if (opt.verify_crcs && ch.crc != 0) {
+      const std::uint32_t actual = mcap::crc32(records);
+      if (actual != ch.crc) {
+        why = "CRC mismatch of the uncompressed records (stored " + std::to_string(ch.crc) + ", computed " +
+              std::to_string(actual) + ")";
+        return Records::kBad;
+      }
+    }
+    return Records::kOk;
+  }
+
   std::optional<ChunkResult> process_chunk(const RecordView& rec) {
-    const std::string at = "Chunk at byte " + std::to_string(rec.offset);
+    const std::string at = "'" + path + "': Chunk at byte " + std::to_string(rec.offset);
     ChunkView ch;
     if (!parse_chunk(rec.content, ch)) {
       problem(at + " is malformed");
       return std::nullopt;
     }
-    if (!ch.compression.empty()) {
-      unsupported = true;
-      note(at + " uses compression '" + ch.compression + "', which this reader does not support; its messages are skipped");
-      return std::nullopt;
-    }
-    if (ch.uncompressed_size != ch.records.size()) {
-      problem(at + " declares " + std::to_string(ch.uncompressed_size) + " uncompressed bytes but holds " +
-              std::to_string(ch.records.size()));
-      return std::nullopt;
-    }
-    if (opt.verify_crcs && ch.crc != 0) {
-      const std::uint32_t actual = mcap::crc32(ch.records);
-      if (actual != ch.crc) {
-        problem(at + ": CRC mismatch (stored " + std::to_string(ch.crc) + ", computed " + std::to_string(actual) +
-                "); its messages are skipped");
+    std::string storage, why;
+    std::string_view records;
+    switch (chunk_records(ch, storage, records, why)) {
+      case Records::kOk: break;
+      case Records::kUnsupported:
+        unsupported = true;
+        note(at + " " + why + "; its messages are skipped");
         return std::nullopt;
-      }
+      case Records::kBad:
+        problem(at + ": " + why + "; its messages are skipped");
+        return std::nullopt;
     }
     std::vector<RecordView> inner;
     std::uint64_t bad = 0;
-    if (!split_records(ch.records, inner, bad)) {
+    if (!split_records(records, inner, bad)) {
       problem(at + ": a record inside it at offset " + std::to_string(bad) + " overruns the chunk");
       return std::nullopt;
     }
@@ -451,6 +580,7 @@ struct McapReader::Impl {
     out.info.message_start_time = ch.start;
     out.info.message_end_time = ch.end;
     out.info.uncompressed_size = ch.uncompressed_size;
+    out.info.compressed_size = ch.records.size();
     out.info.compression = ch.compression;
     out.info.message_count = out.block.messages.size();
     return out;
@@ -671,7 +801,8 @@ struct McapReader::Impl {
       auto result = process_chunk(owned);
       if (!result) continue;  // CRC or compression problem: recorded, chunk skipped
       if (result->info.message_start_time != ci.start || result->info.message_end_time != ci.end ||
-          result->info.compression != ci.compression || result->info.uncompressed_size != ci.uncompressed_size) {
+          result->info.compression != ci.compression || result->info.uncompressed_size != ci.uncompressed_size ||
+          result->info.compressed_size != ci.compressed_size) {
         why = at + " disagrees with the chunk's own times, sizes or compression";
         return false;
       }
@@ -978,10 +1109,10 @@ struct McapReader::Impl {
       auto rec = record_at(b.offset, buf);
       if (!rec) continue;
       std::string_view records = rec->content;
+      std::string storage, why;
       if (b.is_chunk) {
         ChunkView ch;
-        if (!parse_chunk(rec->content, ch)) continue;
-        records = ch.records;
+        if (!parse_chunk(rec->content, ch) || chunk_records(ch, storage, records, why) != Records::kOk) continue;
       }
       for (std::uint64_t off : b.messages) {
         MessageView m;
@@ -1101,6 +1232,7 @@ const std::string& McapReader::status_text() const { return impl_->status_text; 
 const std::vector<std::string>& McapReader::problems() const { return impl_->problems; }
 bool McapReader::used_summary() const { return impl_->used_summary; }
 std::uint64_t McapReader::file_size() const { return impl_->size; }
+const std::string& McapReader::path() const { return impl_->path; }
 std::uint64_t McapReader::stop_offset() const { return impl_->stop_offset; }
 const std::string& McapReader::profile() const { return impl_->profile; }
 const std::string& McapReader::library() const { return impl_->library; }
@@ -1128,13 +1260,14 @@ void McapReader::for_each_message(const std::function<void(const McapMessage&)>&
       continue;
     }
     std::string_view records = rec->content;
+    std::string storage, why;
     if (b.is_chunk) {
       ChunkView ch;
-      if (!parse_chunk(rec->content, ch) || (im.opt.verify_crcs && ch.crc != 0 && mcap::crc32(ch.records) != ch.crc)) {
-        im.problem("the chunk at byte " + std::to_string(b.offset) + " changed since the file was opened; skipped");
+      if (!parse_chunk(rec->content, ch) || im.chunk_records(ch, storage, records, why) != Impl::Records::kOk) {
+        im.problem("'" + im.path + "': the chunk at byte " + std::to_string(b.offset) +
+                   " changed since the file was opened; skipped");
         continue;
       }
-      records = ch.records;
     }
     for (std::uint64_t off : b.messages) {
       MessageView v;
@@ -1217,12 +1350,21 @@ Packet McapReader::decode(const McapMessage& message) const {
     throw std::runtime_error(where + ": message type '" + (s ? s->name : port_type_of(ch)) +
                              "' is not registered (load the plugin that defines it)");
   }
-  if (message.log_time > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
-    throw std::runtime_error(where + ": log time does not fit topspin::Time");
   Json j = Json::parse(message.data, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded()) throw std::runtime_error(where + ": the data is not valid JSON");
   Packet p;
-  p.stamp = Time{static_cast<std::int64_t>(message.log_time)};
+  auto stamp = j.is_object() ? j.find(std::string(mcap::kStampKey)) : j.end();
+  if (j.is_object() && stamp != j.end()) {
+    if (!stamp->is_number_integer() ||
+        (stamp->is_number_unsigned() &&
+         stamp->get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())))
+      throw std::runtime_error(where + ": '" + std::string(mcap::kStampKey) + "' is not an integer number of ns");
+    p.stamp = Time{stamp->get<std::int64_t>()};
+  } else {
+    if (message.log_time > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+      throw std::runtime_error(where + ": log time does not fit topspin::Time");
+    p.stamp = Time{static_cast<std::int64_t>(message.log_time)};
+  }
   p.type = type;
   try {
     p.payload = type->from_json(j);

@@ -1,5 +1,5 @@
-// McapWriter: chunked, uncompressed MCAP files with message indexes and a full summary.
-// Record layouts follow the MCAP specification (mcap.dev/spec); see topspin/mcap.h.
+// McapWriter: chunked MCAP files (zstd, lz4 or uncompressed chunks) with message indexes and a
+// full summary. Record layouts follow the MCAP specification (mcap.dev/spec); see topspin/mcap.h.
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -14,6 +14,9 @@
 #include <mutex>
 #include <stdexcept>
 #include <thread>
+
+#include <lz4frame.h>
+#include <zstd.h>
 
 #include "topspin/mcap.h"
 #include "topspin/version.h"
@@ -86,6 +89,47 @@ struct ChunkIndexRecord {
   std::uint64_t message_index_length = 0;
   std::uint64_t compressed_size = 0, uncompressed_size = 0;
 };
+
+// Compresses chunk records. One context per writer, reused for every chunk.
+class ChunkCompressor {
+ public:
+  ChunkCompressor() = default;
+  ChunkCompressor(const ChunkCompressor&) = delete;
+  ChunkCompressor& operator=(const ChunkCompressor&) = delete;
+  ~ChunkCompressor() {
+    if (zstd_) ZSTD_freeCCtx(zstd_);
+  }
+
+  // `records` compressed as `c` into `out` (replacing it). Throws std::runtime_error.
+  void compress(McapCompression c, int zstd_level, std::string_view records, std::string& out) {
+    out.clear();
+    if (c == McapCompression::kZstd) {
+      if (!zstd_ && !(zstd_ = ZSTD_createCCtx())) throw std::runtime_error("zstd: cannot create a compression context");
+      out.resize(ZSTD_compressBound(records.size()));
+      const std::size_t n =
+          ZSTD_compressCCtx(zstd_, out.data(), out.size(), records.data(), records.size(), zstd_level);
+      if (ZSTD_isError(n)) throw std::runtime_error(std::string("zstd compression failed: ") + ZSTD_getErrorName(n));
+      out.resize(n);
+    } else if (c == McapCompression::kLz4) {
+      // One LZ4 frame with independent blocks and the content size in its header; the chunk's
+      // own CRC covers the content, so no LZ4 checksum is added.
+      LZ4F_preferences_t prefs;
+      std::memset(&prefs, 0, sizeof prefs);
+      prefs.frameInfo.blockSizeID = LZ4F_max4MB;
+      prefs.frameInfo.blockMode = LZ4F_blockIndependent;
+      prefs.frameInfo.contentSize = records.size();
+      out.resize(LZ4F_compressFrameBound(records.size(), &prefs));
+      const std::size_t n = LZ4F_compressFrame(out.data(), out.size(), records.data(), records.size(), &prefs);
+      if (LZ4F_isError(n)) throw std::runtime_error(std::string("lz4 compression failed: ") + LZ4F_getErrorName(n));
+      out.resize(n);
+    } else {
+      out.assign(records);
+    }
+  }
+
+ private:
+  ZSTD_CCtx* zstd_ = nullptr;
+};
 struct AttachmentIndexRecord {
   std::uint64_t offset = 0, length = 0, log_time = 0, create_time = 0, data_size = 0;
   std::string name, media_type;
@@ -125,6 +169,9 @@ struct McapWriter::Impl {
   std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> chunk_entries;
   std::optional<Clock::time_point> chunk_first_message_at;
   std::string scratch;  // reused output buffer
+  std::string compressed;  // reused buffer of the compressed chunk records
+  ChunkCompressor compressor;
+  std::uint64_t chunk_uncompressed_bytes = 0, chunk_compressed_bytes = 0;
 
   std::vector<ChunkIndexRecord> chunk_indexes;
   std::vector<AttachmentIndexRecord> attachment_indexes;
@@ -166,24 +213,31 @@ struct McapWriter::Impl {
     if (chunk.empty()) return;
     std::string& out = scratch;
     out.clear();
-    const std::uint32_t crc = mcap::crc32(chunk);
-    const std::uint64_t content_length = 8 + 8 + 8 + 4 + (4 + 0) + 8 + chunk.size();
+    const std::uint32_t crc = mcap::crc32(chunk);  // of the uncompressed records, per the spec
+    try {
+      compressor.compress(opt.compression, opt.zstd_level, chunk, compressed);
+    } catch (const std::exception& e) {
+      failure = "MCAP file '" + path + "': chunk at byte " + std::to_string(offset) + ": " + e.what();
+      throw std::runtime_error(failure);
+    }
+    const std::string_view compression = compression_record_name(opt.compression);
+    const std::uint64_t content_length = 8 + 8 + 8 + 4 + (4 + compression.size()) + 8 + compressed.size();
     put_u8(out, static_cast<std::uint8_t>(mcap::Opcode::kChunk));
     put_u64(out, content_length);
     put_u64(out, chunk_messages ? chunk_start : 0);
     put_u64(out, chunk_messages ? chunk_end : 0);
     put_u64(out, chunk.size());  // uncompressed_size
     put_u32(out, crc);           // uncompressed_crc
-    put_string(out, "");         // compression: none
-    put_u64(out, chunk.size());  // records, uint64 length-prefixed
-    out.append(chunk);
+    put_string(out, compression);
+    put_u64(out, compressed.size());  // records, uint64 length-prefixed
+    out.append(compressed);
 
     ChunkIndexRecord index;
     index.start = chunk_messages ? chunk_start : 0;
     index.end = chunk_messages ? chunk_end : 0;
     index.offset = offset;
     index.length = out.size();
-    index.compressed_size = chunk.size();
+    index.compressed_size = compressed.size();
     index.uncompressed_size = chunk.size();
     for (auto& [channel, entries] : chunk_entries) {
       std::stable_sort(entries.begin(), entries.end(),
@@ -204,6 +258,8 @@ struct McapWriter::Impl {
     write_all(out);
     sync();
     chunk_indexes.push_back(std::move(index));
+    chunk_uncompressed_bytes += chunk.size();
+    chunk_compressed_bytes += compressed.size();
     messages_durable = messages;
     chunk.clear();
     chunk_entries.clear();
@@ -301,7 +357,7 @@ struct McapWriter::Impl {
         put_u64(c, ci.length);
         put_u16_u64_map(c, ci.message_index_offsets);
         put_u64(c, ci.message_index_length);
-        put_string(c, "");
+        put_string(c, compression_record_name(opt.compression));
         put_u64(c, ci.compressed_size);
         put_u64(c, ci.uncompressed_size);
         put_record(summary, mcap::Opcode::kChunkIndex, c);
@@ -375,6 +431,10 @@ void McapWriter::open(const std::string& path, McapWriterOptions options) {
   if (!std::isfinite(options.flush_interval_s) || options.flush_interval_s < 0)
     throw std::invalid_argument("McapWriter: flush_interval_s must be finite and >= 0");
   if (options.library.empty()) options.library = std::string("topspin ") + TOPSPIN_VERSION_STRING;
+  if (options.compression == McapCompression::kZstd &&
+      (options.zstd_level < 1 || options.zstd_level > ZSTD_maxCLevel()))
+    throw std::invalid_argument("McapWriter: zstd_level must be 1.." + std::to_string(ZSTD_maxCLevel()) + ", not " +
+                                std::to_string(options.zstd_level));
 
   const std::filesystem::path p(path);
   if (p.has_parent_path()) {
@@ -435,7 +495,7 @@ std::uint16_t McapWriter::add_schema(const std::string& name, const std::string&
 }
 
 std::uint16_t McapWriter::add_message_type(const MessageType& type) {
-  return add_schema(type.name, std::string(mcap::kJsonSchemaEncoding), type.schema.dump());
+  return add_schema(type.name, std::string(mcap::kJsonSchemaEncoding), recorded_schema(type).dump());
 }
 
 std::uint16_t McapWriter::add_channel(const std::string& topic, const std::string& message_encoding,
@@ -506,15 +566,10 @@ void McapWriter::write_message(std::uint16_t channel_id, std::uint64_t log_time,
   }
 }
 
-void McapWriter::write_packet(std::uint16_t channel_id, const Packet& packet, Time publish_time) {
+void McapWriter::write_packet(std::uint16_t channel_id, const Packet& packet, std::uint64_t log_time,
+                              std::uint64_t publish_time) {
   if (packet.empty() || packet.type == nullptr) throw std::invalid_argument("McapWriter::write_packet: empty packet");
-  if (packet.stamp.ns < 0)
-    throw std::invalid_argument("McapWriter::write_packet: negative stamp " + to_string(packet.stamp) +
-                                " (MCAP log times are unsigned nanoseconds)");
-  if (publish_time.ns < 0)
-    throw std::invalid_argument("McapWriter::write_packet: negative publish time " + to_string(publish_time));
-  write_message(channel_id, static_cast<std::uint64_t>(packet.stamp.ns), static_cast<std::uint64_t>(publish_time.ns),
-                encode_packet_json(packet));
+  write_message(channel_id, log_time, publish_time, encode_recorded_json(packet));
 }
 
 void McapWriter::write_metadata(const std::string& name, const std::map<std::string, std::string>& entries) {
@@ -586,6 +641,8 @@ McapWriterStats McapWriter::stats() const {
   s.messages_durable = im.messages_durable;
   s.chunks = im.chunk_indexes.size();
   s.bytes = im.offset;
+  s.chunk_uncompressed_bytes = im.chunk_uncompressed_bytes;
+  s.chunk_compressed_bytes = im.chunk_compressed_bytes;
   s.channels = static_cast<std::uint16_t>(im.channels.size());
   s.schemas = static_cast<std::uint16_t>(im.schemas.size());
   return s;

@@ -39,7 +39,8 @@ namespace {
     const auto ch = w.add_packet_channel("src.out", message_type<Scalar>());
     for (std::int64_t i = 0; i < 5'000'000; ++i) {
       const Time t{i * 1000};
-      w.write_packet(ch, make_packet(t, Scalar{static_cast<double>(i), "m" + std::to_string(i)}), t);
+      w.write_packet(ch, make_packet(t, Scalar{static_cast<double>(i), "m" + std::to_string(i)}),
+                     static_cast<std::uint64_t>(t.ns), static_cast<std::uint64_t>(t.ns));
       if (i % 10 == 9) std::this_thread::sleep_for(std::chrono::microseconds(500));
     }
   } catch (...) {

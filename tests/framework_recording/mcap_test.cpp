@@ -103,9 +103,12 @@ struct Written {
   std::vector<std::pair<std::string, Packet>> packets;  // topic, packet
   std::uint64_t chunks = 0;
 };
-Written write_sample(const fs::path& file, int n, std::uint64_t chunk_size = 2048, bool attachment = true) {
+// log_time = stamp + 5 ns (AllFields), + 0 (Scalar), + 9 (Bundle); publish_time = stamp.
+Written write_sample(const fs::path& file, int n, std::uint64_t chunk_size = 2048, bool attachment = true,
+                     McapCompression compression = McapCompression::kNone) {
   McapWriterOptions o = quiet_options();
   o.chunk_size = chunk_size;
+  o.compression = compression;
   McapWriter w(file.string(), o);
   w.write_metadata("topspin.manifest", {{"manifest_json", "{\"seed\":7}"}, {"seed", "7"}});
   const auto all = w.add_packet_channel("src.all", message_type<AllFields>());
@@ -116,17 +119,18 @@ Written write_sample(const fs::path& file, int n, std::uint64_t chunk_size = 204
   for (int i = 0; i < n; ++i) {
     const Time t{1'000'000ll * i + 17};
     Packet a = make_packet(t, random_all_fields(rng, i));
-    w.write_packet(all, a, t + Duration{5});
+    const auto ns = static_cast<std::uint64_t>(t.ns);
+    w.write_packet(all, a, ns + 5, ns);
     out.packets.emplace_back("src.all", a);
     Packet s = make_packet(t, Scalar{random_finite_double(rng), "tick " + std::to_string(i)});
-    w.write_packet(sc, s, t);
+    w.write_packet(sc, s, ns, ns);
     out.packets.emplace_back("ticker.out", s);
     if (i % 3 == 0) {
       Bundle b;
       b.sources = {"cam1", "cam2"};
       b.items = {make_packet(t, Scalar{1.5 * i, "a"}), make_packet(t + Duration{3}, Scalar{-0.0, "b"})};
       Packet bp = make_packet(t, std::move(b));
-      w.write_packet(bu, bp, t + Duration{9});
+      w.write_packet(bu, bp, ns + 9, ns);
       out.packets.emplace_back("sync.out", bp);
     }
     if (attachment && i == n / 2) w.write_attachment({123, 456, "graph.yaml", "text/yaml", "nodes: {}\n"});
@@ -207,10 +211,11 @@ TEST(McapWriter, FileLayoutFollowsTheSpec) {
 
 TEST(McapRoundTrip, EveryFieldTypeBitExactThroughSummaryAndScan) {
   const fs::path dir = scratch_dir("roundtrip");
-  const fs::path file = dir / "a.mcap";
-  const Written w = write_sample(file, 60);
+  for (McapCompression compression : {McapCompression::kNone, McapCompression::kZstd, McapCompression::kLz4})
   for (bool use_summary : {true, false}) {
-    SCOPED_TRACE(use_summary ? "summary" : "scan");
+    SCOPED_TRACE(std::string(to_string(compression)) + (use_summary ? " summary" : " scan"));
+    const fs::path file = dir / (std::string(to_string(compression)) + ".mcap");
+    const Written w = write_sample(file, 60, 2048, true, compression);
     McapReaderOptions ro;
     ro.use_summary = use_summary;
     McapReader r = McapReader::open(file.string(), ro);
@@ -229,18 +234,21 @@ TEST(McapRoundTrip, EveryFieldTypeBitExactThroughSummaryAndScan) {
       const McapChannel& ch = r.channels().at(m.channel_id);
       ASSERT_EQ(ch.topic, topic);
       EXPECT_EQ(m.sequence, seq[topic]++);
-      EXPECT_EQ(m.log_time, static_cast<std::uint64_t>(sent.stamp.ns));
-      EXPECT_EQ(m.data, encode_packet_json(sent));
+      EXPECT_EQ(m.publish_time, static_cast<std::uint64_t>(sent.stamp.ns));
+      EXPECT_EQ(m.data, encode_recorded_json(sent));
+      EXPECT_EQ(Json::parse(m.data)["stamp"], sent.stamp.ns);  // the stamp is in the payload
       const Packet back = r.decode(m);
       EXPECT_EQ(back.stamp, sent.stamp);
       ASSERT_EQ(back.type, sent.type);
       if (sent.holds<AllFields>()) {
         expect_same(sent.get<AllFields>(), back.get<AllFields>(), "message " + std::to_string(i));
-        EXPECT_EQ(m.publish_time, m.log_time + 5);
+        EXPECT_EQ(m.log_time, m.publish_time + 5);
       } else if (sent.holds<Scalar>()) {
+        EXPECT_EQ(m.log_time, m.publish_time);
         EXPECT_TRUE(same_bits(sent.get<Scalar>().value, back.get<Scalar>().value));
         EXPECT_EQ(sent.get<Scalar>().label, back.get<Scalar>().label);
       } else {
+        EXPECT_EQ(m.log_time, m.publish_time + 9);
         const Bundle& a = sent.get<Bundle>();
         const Bundle& b = back.get<Bundle>();
         EXPECT_EQ(a.sources, b.sources);
@@ -259,7 +267,8 @@ TEST(McapRoundTrip, EveryFieldTypeBitExactThroughSummaryAndScan) {
     ASSERT_NE(s, nullptr);
     EXPECT_EQ(s->name, "test.AllFields");
     EXPECT_EQ(s->encoding, "jsonschema");
-    EXPECT_EQ(Json::parse(s->data), message_type<AllFields>().schema);
+    EXPECT_EQ(Json::parse(s->data), recorded_schema(message_type<AllFields>()));
+    EXPECT_EQ(Json::parse(s->data)["properties"]["stamp"]["type"], "integer");
     EXPECT_EQ(Json::parse(s->data)["type"], "object");  // Foxglove requires an object schema
     EXPECT_EQ(Json::parse(s->data)["properties"]["blob"]["contentEncoding"], "base64");
     EXPECT_EQ(all->message_encoding, "json");
@@ -296,7 +305,7 @@ TEST(McapRoundTrip, StatisticsAndChunkIndexesMatchTheData) {
   EXPECT_EQ(s.chunk_count, w.chunks);
   EXPECT_EQ(r.chunks().size(), w.chunks);
   EXPECT_EQ(s.message_start_time, 17u);
-  EXPECT_EQ(s.message_end_time, 44'000'000u + 17u);
+  EXPECT_EQ(s.message_end_time, 44'000'000u + 17u + 5u);  // the last AllFields, received 5 ns late
   std::map<std::string, std::uint64_t> per_topic;
   for (const auto& [topic, p] : w.packets) ++per_topic[topic];
   for (const auto& [id, n] : s.channel_message_counts) EXPECT_EQ(n, per_topic.at(r.channels().at(id).topic));
@@ -328,7 +337,7 @@ TEST(McapWriter, ChunksCloseAtTheirSizeLimit) {
   o.chunk_size = 1000;
   McapWriter w(file.string(), o);
   const auto ch = w.add_packet_channel("t.out", message_type<Scalar>());
-  for (int i = 0; i < 200; ++i) w.write_packet(ch, make_packet(Time{i}, Scalar{double(i), "x"}), Time{i});
+  for (int i = 0; i < 200; ++i) w.write_packet(ch, make_packet(Time{i}, Scalar{double(i), "x"}), i, i);
   w.close();
   McapReader r = McapReader::open(file.string());
   ASSERT_EQ(r.status(), McapReadStatus::kComplete);
@@ -347,7 +356,7 @@ TEST(McapWriter, ZeroFlushIntervalWritesEveryMessageAtOnce) {
   McapWriter w(file.string(), o);
   const auto ch = w.add_packet_channel("t.out", message_type<Scalar>());
   for (int i = 0; i < 5; ++i) {
-    w.write_packet(ch, make_packet(Time{i}, Scalar{double(i), ""}), Time{i});
+    w.write_packet(ch, make_packet(Time{i}, Scalar{double(i), ""}), i, i);
     EXPECT_EQ(w.stats().messages_durable, static_cast<std::uint64_t>(i + 1));
     McapReader live = McapReader::open(file.string());  // the file is still open
     EXPECT_EQ(live.status(), McapReadStatus::kTruncated);
@@ -361,7 +370,7 @@ TEST(McapWriter, OpenChunkStaysInMemoryUntilFlushed) {
   const fs::path file = scratch_dir("manual") / "a.mcap";
   McapWriter w(file.string(), quiet_options());
   const auto ch = w.add_packet_channel("t.out", message_type<Scalar>());
-  w.write_packet(ch, make_packet(Time{1}, Scalar{1, ""}), Time{1});
+  w.write_packet(ch, make_packet(Time{1}, Scalar{1, ""}), 1, 1);
   EXPECT_EQ(McapReader::open(file.string()).message_count(), 0u);
   EXPECT_EQ(w.stats().messages_durable, 0u);
   w.flush();
@@ -379,7 +388,7 @@ TEST(McapWriter, BackgroundFlusherWritesAnIdleChunkAfterTheInterval) {
   McapWriter w(file.string(), o);
   const auto ch = w.add_packet_channel("t.out", message_type<Scalar>());
   const auto t0 = std::chrono::steady_clock::now();
-  w.write_packet(ch, make_packet(Time{1}, Scalar{1, ""}), Time{1});
+  w.write_packet(ch, make_packet(Time{1}, Scalar{1, ""}), 1, 1);
   // No further call on the writer: only the background thread can write the chunk.
   std::uint64_t seen = 0;
   while (seen == 0 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(10)) {
@@ -420,13 +429,7 @@ TEST(McapWriter, BadUseThrowsClearly) {
   const auto ch = w.add_packet_channel("t.out", message_type<Scalar>());
   EXPECT_THROW(w.write_message(99, 0, 0, "{}"), std::invalid_argument);
   EXPECT_THROW(w.add_channel("x", "json", 42), std::invalid_argument);
-  try {
-    w.write_packet(ch, make_packet(Time{-5}, Scalar{}), Time{0});
-    ADD_FAILURE() << "negative stamp accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("negative stamp"), std::string::npos);
-  }
-  EXPECT_THROW(w.write_packet(ch, Packet{}, Time{0}), std::invalid_argument);
+  EXPECT_THROW(w.write_packet(ch, Packet{}, 0, 0), std::invalid_argument);
   w.close();
   EXPECT_THROW(w.write_message(ch, 0, 0, "{}"), std::logic_error);
   // Nested folders are created.
@@ -560,13 +563,13 @@ TEST(McapReader, ReportsUnsupportedCompression) {
   u64(c, 1);
   u64(c, 100);  // uncompressed size
   u32(c, 0);
-  str(c, "zstd");
+  str(c, "brotli");
   u64(c, 4);
   c += "\x28\xb5\x2f\xfd";
   const std::string f = magic() + header_record() + record(0x06, c) + unindexed_end();
   McapReader r = McapReader::from_bytes(f);
   EXPECT_EQ(r.status(), McapReadStatus::kUnsupported);
-  EXPECT_NE(r.status_text().find("zstd"), std::string::npos) << r.status_text();
+  EXPECT_NE(r.status_text().find("'brotli'"), std::string::npos) << r.status_text();
   EXPECT_EQ(r.message_count(), 0u);
 }
 
@@ -621,12 +624,12 @@ TEST(McapRoundTrip, NanFieldsComeBackAsNan) {
   const fs::path file = scratch_dir("nan") / "a.mcap";
   McapWriter w(file.string(), quiet_options());
   const auto ch = w.add_packet_channel("t.out", message_type<Scalar>());
-  w.write_packet(ch, make_packet(Time{1}, Scalar{std::nan(""), "nan"}), Time{1});
+  w.write_packet(ch, make_packet(Time{1}, Scalar{std::nan(""), "nan"}), 1, 1);
   w.close();
   McapReader r = McapReader::open(file.string());
   const auto ms = r.read_messages();
   ASSERT_EQ(ms.size(), 1u);
-  EXPECT_EQ(ms[0].data, R"({"label":"nan","value":null})");
+  EXPECT_EQ(ms[0].data, R"({"label":"nan","stamp":1,"value":null})");
   EXPECT_TRUE(std::isnan(r.decode(ms[0]).get<Scalar>().value));
 }
 

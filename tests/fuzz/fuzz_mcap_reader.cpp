@@ -1,5 +1,7 @@
 // libFuzzer target for McapReader: any bytes must give a status, never a crash, an out-of-bounds
 // read, an unbounded allocation or an exception; decoding may only fail with std::runtime_error.
+// Chunks may be compressed (zstd, lz4): damaged frames, lying sizes and decompression bombs go
+// through the same decoders (the seed corpus holds compressed files to mutate).
 // Both read paths run (via the summary, and scanning). Invariants checked on every input:
 //   * the messages served equal message_count();
 //   * a complete file's Statistics agree with the messages served;
@@ -20,6 +22,8 @@ void check(bool ok) {
 void run(const std::string& bytes, bool use_summary) {
   topspin::McapReaderOptions options;
   options.use_summary = use_summary;
+  // A small limit keeps a bomb's output (and each run) small; the limit logic is what is tested.
+  options.max_chunk_uncompressed_size = 16u << 20;
   topspin::McapReader reader = topspin::McapReader::from_bytes(bytes, options);
   check(!reader.status_text().empty());
   check(reader.stop_offset() <= reader.file_size());

@@ -1,7 +1,8 @@
 // MCAP recordings: topspin's own writer and reader of the MCAP container format.
 //
 // MCAP (https://mcap.dev/spec, major version "0") is the log format that Foxglove and
-// PlotJuggler open. Written from the specification; no third-party MCAP code is used.
+// PlotJuggler open. Written from the specification; no third-party MCAP code is used. Chunk
+// compression goes through Debian's libzstd (zstd frames) and liblz4 (LZ4 frame format).
 //
 // McapWriter consumes schemas, channels and messages (topspin packets, encoded as JSON with a
 // JSON Schema per message type) and produces a file laid out as
@@ -13,6 +14,9 @@
 //   <DataEnd data_section_crc>
 //   <Schema>* <Channel>* <Statistics> <ChunkIndex>* [<AttachmentIndex>*] [<MetadataIndex>*]
 //   <SummaryOffset per group> <Footer summary_crc> <magic>
+//
+// Chunks are compressed with zstd (default), lz4 or not at all (McapWriterOptions::compression);
+// the reader decompresses all three and checks each chunk's uncompressed size and CRC.
 //
 // Durability: a chunk is closed and handed to the kernel with write(2) when it reaches
 // `chunk_size` bytes and at the latest `flush_interval_s` after its first message (a background
@@ -29,11 +33,13 @@
 // throws. decode() turns a message back into a Packet through the MessageRegistry
 // (MessageType::from_json); doubles round-trip bit-exactly.
 //
-// Parameters that matter: McapWriterOptions::chunk_size and flush_interval_s (durability versus
-// file overhead). Message encoding "json", schema encoding "jsonschema" (Foxglove's convention:
-// a JSON Schema with "type": "object", binary fields as base64 strings with
-// "contentEncoding": "base64"). Time fields are uint64 nanoseconds: log_time = the packet stamp,
-// publish_time = the time the recorder received it. See docs/recording.md.
+// Parameters that matter: McapWriterOptions::compression, chunk_size and flush_interval_s
+// (size, durability versus file overhead). Message encoding "json", schema encoding "jsonschema"
+// (Foxglove's convention: a JSON Schema with "type": "object", binary fields as base64 strings
+// with "contentEncoding": "base64"). Times follow the spec: log_time is when the message was
+// recorded and publish_time when it was published, both uint64 nanoseconds since the Unix epoch
+// (the recorder adds the run's start time to run-clock times); the packet stamp, the time the
+// data refers to, is the payload's "stamp" member (integer ns, run clock). See docs/recording.md.
 #pragma once
 
 #include <array>
@@ -85,6 +91,14 @@ inline constexpr std::string_view kManifestJsonKey = "manifest_json";
 inline constexpr std::string_view kChannelTypeKey = "topspin.type";
 inline constexpr std::string_view kJsonEncoding = "json";
 inline constexpr std::string_view kJsonSchemaEncoding = "jsonschema";
+// Member of a recorded message's JSON object that holds the packet stamp (integer ns, run clock),
+// next to the payload's own fields; the channel's JSON Schema declares it.
+inline constexpr std::string_view kStampKey = "stamp";
+// Manifest Metadata entries: the wall-clock time of run time 0 (ns since the Unix epoch), which
+// the recorder adds to run-clock times to make log and publish times, and what log_time means.
+inline constexpr std::string_view kStartTimeKey = "start_unix_time_ns";
+inline constexpr std::string_view kLogTimeKey = "log_time";
+inline constexpr std::string_view kLogTimeReception = "reception";
 
 // CRC-32 (ISO-HDLC / zlib: reflected polynomial 0xEDB88320, init and final xor 0xFFFFFFFF), as
 // the MCAP spec uses. crc32_update continues a running CRC: start with crc = 0.
@@ -92,6 +106,16 @@ std::uint32_t crc32_update(std::uint32_t crc, const void* data, std::size_t size
 inline std::uint32_t crc32(const void* data, std::size_t size) { return crc32_update(0, data, size); }
 inline std::uint32_t crc32(std::string_view bytes) { return crc32_update(0, bytes.data(), bytes.size()); }
 }  // namespace mcap
+
+// Chunk compression. The Chunk record's compression string is "" (none), "zstd" (one or more
+// zstd frames) or "lz4" (one or more LZ4 frames, the lz4frame.h format).
+enum class McapCompression { kNone, kZstd, kLz4 };
+// "" / "zstd" / "lz4": the text written into Chunk and Chunk Index records.
+std::string_view compression_record_name(McapCompression c);
+// "none" / "zstd" / "lz4": the parameter spelling.
+std::string_view to_string(McapCompression c);
+// Parses "none" (or ""), "zstd", "lz4"; nullopt for anything else.
+std::optional<McapCompression> parse_compression(std::string_view text);
 
 // ---- records as the reader returns them (and the writer takes them) --------------------------
 
@@ -113,8 +137,8 @@ struct McapChannel {
 struct McapMessage {
   std::uint16_t channel_id = 0;
   std::uint32_t sequence = 0;      // per channel, 0, 1, 2, ... as written
-  std::uint64_t log_time = 0;      // ns: the packet stamp (the time the data refers to)
-  std::uint64_t publish_time = 0;  // ns: when the recorder received it (run clock)
+  std::uint64_t log_time = 0;      // ns since the epoch: when the message was recorded (received)
+  std::uint64_t publish_time = 0;  // ns since the epoch: when it was published
   std::string data;                // for "json": UTF-8 JSON text of the message
 };
 
@@ -150,7 +174,8 @@ struct McapChunkInfo {
   std::uint64_t message_start_time = 0;  // ns
   std::uint64_t message_end_time = 0;    // ns
   std::uint64_t uncompressed_size = 0;   // bytes of records
-  std::string compression;               // "" (none): the only one we write and read
+  std::uint64_t compressed_size = 0;     // bytes of records as stored (= uncompressed_size for "")
+  std::string compression;               // "", "zstd" or "lz4"
   std::uint64_t message_count = 0;
 };
 
@@ -162,6 +187,13 @@ struct McapWriterOptions {
 
   // Header library text. Empty: "topspin <framework version>".
   std::string library;
+
+  // How chunks are compressed. zstd at level 3 shrinks topspin's JSON several times for a few
+  // milliseconds of CPU per MiB; lz4 is faster and compresses less; none writes records as they
+  // are (the byte layout tests inspect).
+  McapCompression compression = McapCompression::kZstd;
+  // zstd level, 1 (fast) .. 19 (small); used with kZstd only.
+  int zstd_level = 3;
 
   // Bytes of uncompressed records at which the open chunk is closed and written. Default 1 MiB.
   // Smaller chunks lose less on a crash and make truncated files finer-grained; each chunk costs
@@ -197,6 +229,8 @@ struct McapWriterStats {
   std::uint64_t messages_durable = 0;  // in chunks that reached the kernel
   std::uint64_t chunks = 0;
   std::uint64_t bytes = 0;             // file size so far
+  std::uint64_t chunk_uncompressed_bytes = 0;  // records of written chunks, before compression
+  std::uint64_t chunk_compressed_bytes = 0;    // the same records as stored
   std::uint16_t channels = 0;
   std::uint16_t schemas = 0;
 };
@@ -220,7 +254,9 @@ class McapWriter {
 
   // A schema; identical (name, encoding, data) triples share one id. Returns the id (>= 1).
   std::uint16_t add_schema(const std::string& name, const std::string& encoding, const std::string& data);
-  // The schema of a topspin message type: name = type.name, "jsonschema", type.schema as text.
+  // The schema of a recorded topspin message type: name = type.name, "jsonschema", and
+  // type.schema with the member "stamp" (integer ns) added, as write_packet writes it. Throws
+  // std::invalid_argument when the type has a field of that name itself.
   std::uint16_t add_message_type(const MessageType& type);
   // A channel; schema_id 0 or an id from add_schema. Returns the id (1, 2, ...).
   std::uint16_t add_channel(const std::string& topic, const std::string& message_encoding,
@@ -230,12 +266,15 @@ class McapWriter {
   std::uint16_t add_packet_channel(const std::string& topic, const MessageType& type,
                                    const std::string& port_type = {});
 
-  // A message on a channel; sequence numbers are assigned per channel (0, 1, ...).
+  // A message on a channel; sequence numbers are assigned per channel (0, 1, ...). Messages are
+  // written in call order: a caller that wants a file in log-time order (streaming readers need
+  // no index then) calls in that order, as core/Recorder does.
   void write_message(std::uint16_t channel_id, std::uint64_t log_time, std::uint64_t publish_time,
                      std::string_view data);
-  // A packet as JSON (log_time = stamp). Throws std::invalid_argument for an empty packet or a
-  // negative stamp (MCAP times are unsigned).
-  void write_packet(std::uint16_t channel_id, const Packet& packet, Time publish_time);
+  // A packet as JSON, its stamp as the member "stamp" (encode_recorded_json). Throws
+  // std::invalid_argument for an empty packet.
+  void write_packet(std::uint16_t channel_id, const Packet& packet, std::uint64_t log_time,
+                    std::uint64_t publish_time);
 
   // A Metadata record (written outside chunks and flushed at once, with any open chunk first).
   void write_metadata(const std::string& name, const std::map<std::string, std::string>& entries);
@@ -257,6 +296,12 @@ class McapWriter {
 // The JSON text of a packet's payload, as written into MCAP messages (invalid UTF-8 in strings is
 // replaced by U+FFFD rather than failing).
 std::string encode_packet_json(const Packet& packet);
+// The JSON text of a packet as recorded: the payload's object with the stamp added as "stamp"
+// (integer ns). Throws std::invalid_argument when the payload is not a JSON object or has a
+// "stamp" member of its own.
+std::string encode_recorded_json(const Packet& packet);
+// type.schema with the "stamp" member declared (the schema of encode_recorded_json's output).
+Json recorded_schema(const MessageType& type);
 
 // ---- reader ---------------------------------------------------------------------------------
 
@@ -266,7 +311,7 @@ enum class McapReadStatus {
                // last complete record; messages of an incomplete chunk are not returned
   kCorrupt,    // a CRC mismatch, a malformed record or an inconsistent index: what could be
                // read intact is returned, problems() lists the rest
-  kUnsupported,  // well-formed, but a chunk uses a compression this reader lacks (zstd, lz4):
+  kUnsupported,  // well-formed, but a chunk uses a compression other than zstd and lz4:
                  // those chunks' messages are skipped, everything else is returned
   kNotMcap,    // no MCAP magic and Header at the start: nothing was read
 };
@@ -279,6 +324,10 @@ struct McapReaderOptions {
   // Use the summary when the footer is valid. false: always scan the data section from the
   // start (the truncated-file path), also for complete files.
   bool use_summary = true;
+  // A chunk that declares (or decompresses to) more uncompressed bytes than this is refused as
+  // corrupt, so a damaged size field or a decompression bomb cannot exhaust memory. Output
+  // buffers grow with the bytes actually produced, not with the declared size.
+  std::uint64_t max_chunk_uncompressed_size = std::uint64_t{4} << 30;
 };
 
 // Opens a file, validates it completely (open() reads the whole file once, twice via the summary:
@@ -303,6 +352,7 @@ class McapReader {
   const std::vector<std::string>& problems() const;
   bool used_summary() const;
   std::uint64_t file_size() const;
+  const std::string& path() const;  // as given to open(); "<memory>" for from_bytes
   // Byte offset where reading of the data section stopped (file size when complete).
   std::uint64_t stop_offset() const;
 
@@ -332,7 +382,9 @@ class McapReader {
   const MessageType* message_type_of(const McapChannel& channel) const;
   // The port type the channel was recorded from: metadata "topspin.type", else the schema name.
   std::string port_type_of(const McapChannel& channel) const;
-  // The message as a Packet (stamp = log_time, payload decoded by MessageType::from_json).
+  // The message as a Packet: the payload decoded by MessageType::from_json, the stamp from the
+  // payload's "stamp" member (integer ns) and, where it has none (files of other writers, older
+  // topspin files), log_time.
   // Throws std::runtime_error naming the topic, sequence and field when the channel is not
   // JSON, the type is not registered, or the JSON does not match the type.
   Packet decode(const McapMessage& message) const;
