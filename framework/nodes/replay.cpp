@@ -6,10 +6,13 @@
 //   params    file (path, must exist), topics (texts, default all), start_offset (s),
 //             speed (> 0), keep_stamps (bool)
 //
-// Each message is published with ctx.call_at at its recorded stamp, taken relative to the
-// recording's first message and shifted to `start_offset` (or, with keep_stamps, at the recorded
-// stamp itself), so the graph's clock decides how fast: virtual time replays deterministically
-// and as fast as possible, real time at `speed` times the recorded pace. Messages are decoded at
+// Each message is published with ctx.call_at at the run time the recorder received it (its
+// log_time less the manifest's start time), taken relative to the recording's first message and
+// shifted to `start_offset` (or, with keep_stamps, at the recorded run time itself), with its
+// stamp (the payload's "stamp") moved by the same shift, so the graph's clock decides how fast:
+// virtual time replays deterministically and as fast as possible, real time at `speed` times the
+// recorded pace. Files without a run start time (other writers) use log_time as the time base,
+// and a payload without "stamp" is stamped with its log_time. Messages are decoded at
 // configure() (through the MessageRegistry, so the plugins defining the recorded types must be
 // loaded); a file that does not decode fails there, before the run starts. A recording cut short
 // by SIGKILL replays up to its last flushed chunk, with a warning. The selected topics that have
@@ -51,6 +54,23 @@ std::map<std::string, Topic> recorded_topics(McapReader& reader, const std::stri
     }
   }
   return topics;
+}
+
+// The log_time of run time 0: the manifest's start time in files whose log_time is the
+// reception time (core/Recorder), else 0 (log_time itself is the time base).
+std::uint64_t run_time_origin(const McapReader& reader) {
+  const McapMetadata* m = reader.find_metadata(mcap::kManifestMetadataName);
+  if (m == nullptr) return 0;
+  auto kind = m->entries.find(std::string(mcap::kLogTimeKey));
+  auto start = m->entries.find(std::string(mcap::kStartTimeKey));
+  if (kind == m->entries.end() || kind->second != mcap::kLogTimeReception || start == m->entries.end()) return 0;
+  try {
+    std::size_t used = 0;
+    const unsigned long long v = std::stoull(start->second, &used);
+    if (used == start->second.size()) return v;
+  } catch (const std::exception&) {
+  }
+  return 0;
 }
 
 std::set<std::string> selected_topics(const std::map<std::string, Topic>& topics,
@@ -114,29 +134,35 @@ class Replay final : public Node {
     truncated_ = reader.status() == McapReadStatus::kTruncated;
 
     struct Raw {
-      std::uint64_t log_time;
+      std::int64_t received;
       std::size_t order;
       Packet packet;
       const std::string* port;
     };
+    const std::uint64_t origin = run_time_origin(reader);
     std::vector<Raw> raw;
     std::size_t order = 0;
     reader.for_each_message([&](const McapMessage& m) {
       const McapChannel& ch = reader.channels().at(m.channel_id);
       auto sel = selected.find(ch.topic);
       if (sel == selected.end()) return;
-      raw.push_back(Raw{m.log_time, order++, reader.decode(m), &*sel});
+      Packet packet = reader.decode(m);
+      // Received at this run time of the recorded run (log_time - origin, in int64 ns).
+      const std::int64_t received = static_cast<std::int64_t>(m.log_time - origin);
+      if (origin != 0 && m.log_time < origin)
+        throw std::invalid_argument("'file': '" + file + "': topic '" + ch.topic + "', message " +
+                                    std::to_string(m.sequence) + " was logged before the run's start time");
+      raw.push_back(Raw{received, order++, std::move(packet), &*sel});
     });
-    std::stable_sort(raw.begin(), raw.end(), [](const Raw& a, const Raw& b) { return a.log_time < b.log_time; });
+    std::stable_sort(raw.begin(), raw.end(), [](const Raw& a, const Raw& b) { return a.received < b.received; });
 
     const bool keep = p.boolean("keep_stamps");
     const double speed = p.real("speed");
     const std::int64_t offset = Duration::seconds(p.real("start_offset")).ns;
-    const std::int64_t first = raw.empty() ? 0 : static_cast<std::int64_t>(raw.front().log_time);
+    const std::int64_t first = raw.empty() ? 0 : raw.front().received;
     items_.reserve(raw.size());
     for (auto& r : raw) {
-      const std::int64_t stamp = static_cast<std::int64_t>(r.log_time);
-      const std::int64_t since_first = stamp - first;
+      const std::int64_t since_first = r.received - first;
       const std::int64_t base = keep ? first : offset;
       const std::int64_t scaled =
           speed == 1.0 ? since_first : static_cast<std::int64_t>(std::llround(static_cast<double>(since_first) / speed));
@@ -144,7 +170,7 @@ class Replay final : public Node {
       item.at = Time{base + scaled};
       item.port = *r.port;
       item.packet = std::move(r.packet);
-      item.packet.stamp = Time{keep ? stamp : offset + since_first};
+      if (!keep) item.packet.stamp = Time{item.packet.stamp.ns - first + offset};
       items_.push_back(std::move(item));
     }
     ctx.log().info("replaying {} messages on {} topics from '{}'", items_.size(), selected.size(), file);

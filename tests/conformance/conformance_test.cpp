@@ -155,6 +155,7 @@ fs::path write_recording(const fs::path& dir) {
   McapWriterOptions o;
   o.background_flush = false;
   o.chunk_size = 4096;
+  o.compression = McapCompression::kNone;  // @mcap/core has no zstd or lz4 decoder built in
   McapWriter w(file.string(), o);
   w.write_metadata("topspin.manifest", {{"manifest_json", "{\"seed\":3}"}, {"seed", "3"}});
   const auto all = w.add_packet_channel("src.all", message_type<AllFields>());
@@ -164,14 +165,15 @@ fs::path write_recording(const fs::path& dir) {
   std::mt19937_64 rng(2024);
   for (int i = 0; i < 40; ++i) {
     const Time t{2'000'000ll * i};
-    w.write_packet(all, make_packet(t, random_all_fields(rng, i)), t + Duration{100});
-    w.write_packet(sc, make_packet(t, Scalar{random_finite_double(rng), "tick"}), t);
-    if (i % 7 == 0) w.write_packet(ev, make_packet(t, Event{"bounce", "\xc3\xa9t\xc3\xa9 \"x\""}), t);
+    const auto ns = static_cast<std::uint64_t>(t.ns);
+    w.write_packet(all, make_packet(t, random_all_fields(rng, i)), ns + 100, ns);
+    w.write_packet(sc, make_packet(t, Scalar{random_finite_double(rng), "tick"}), ns, ns);
+    if (i % 7 == 0) w.write_packet(ev, make_packet(t, Event{"bounce", "\xc3\xa9t\xc3\xa9 \"x\""}), ns, ns);
     if (i % 4 == 0) {
       Bundle b;
       b.sources = {"cam1", "cam2"};
       b.items = {make_packet(t, Scalar{0.5, "l"}), make_packet(t, Scalar{-1e-300, "r"})};
-      w.write_packet(bu, make_packet(t, std::move(b)), t);
+      w.write_packet(bu, make_packet(t, std::move(b)), ns, ns);
     }
     if (i == 20) w.write_attachment({static_cast<std::uint64_t>(t.ns), 0, "graph.yaml", "text/yaml", "nodes: {}\n"});
   }
@@ -224,7 +226,8 @@ TEST(McapConformance, RecordingOfARealGraphRun) {
   topspin::testing::GraphBuilder g(plugins);
   g.node("tick", "core/Ticker", {{"period", 0.01}, {"count", std::int64_t{50}}})
       .node("slow", "core/Ticker", {{"period", 0.03}, {"count", std::int64_t{10}}, {"label", std::string("slow")}})
-      .node("rec", "core/Recorder", {{"file", file.string()}, {"chunk_size", std::int64_t{600}}})
+      .node("rec", "core/Recorder",
+            {{"file", file.string()}, {"chunk_size", std::int64_t{600}}, {"compression", std::string("none")}})
       .edge("tick.out", "rec.in")
       .edge("slow.out", "rec.in")
       .seed(11);

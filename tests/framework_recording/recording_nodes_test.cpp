@@ -383,12 +383,29 @@ TEST(RecordingNodes, ManifestAndTimesAreRecorded) {
       EXPECT_EQ(n["params"]["chunk_size"], 2048);
     }
   EXPECT_TRUE(found_recorder);
-  // log_time = stamp; publish_time = delivery: 2 ms later on the delayed tick edge, equal elsewhere.
-  for (const auto& msg : r.read_messages()) {
+  // log_time = the manifest's start time + the run time of reception; publish_time = 2 ms earlier
+  // on the delayed tick edge (published, then held by the edge), equal elsewhere; the stamp is in
+  // the payload. Receptions come in run-time order, so the file is in log-time order.
+  EXPECT_EQ(m->entries.at("log_time"), "reception");
+  const std::uint64_t start = std::stoull(m->entries.at("start_unix_time_ns"));
+  EXPECT_GT(start, 1'600'000'000ull * 1'000'000'000ull);  // a wall-clock time, not 1970
+  const auto messages = r.read_messages();
+  ASSERT_EQ(messages.size(), 82u);
+  EXPECT_EQ(r.statistics()->message_start_time, messages.front().log_time);
+  std::uint64_t previous = 0;
+  std::map<std::string, int> per_topic;
+  for (const auto& msg : messages) {
     const std::string& topic = r.channels().at(msg.channel_id).topic;
-    const std::uint64_t lag = msg.publish_time - msg.log_time;
+    EXPECT_GE(msg.log_time, previous) << "log-time order";
+    previous = msg.log_time;
+    const std::uint64_t lag = msg.log_time - msg.publish_time;
     EXPECT_EQ(lag, topic == "tick.out" ? 2'000'000u : 0u) << topic;
+    const Packet p = r.decode(msg);
+    if (topic != "src.out") EXPECT_EQ(msg.publish_time, start + static_cast<std::uint64_t>(p.stamp.ns)) << topic;
+    EXPECT_EQ(Json::parse(msg.data)["stamp"], p.stamp.ns);
+    ++per_topic[topic];
   }
+  EXPECT_EQ(per_topic["tick.out"], 40);
 }
 
 TEST(RecordingNodes, RecorderClosesTheFileWhenAnotherNodeThrows) {
@@ -447,7 +464,7 @@ TEST(RecordingNodes, SigkilledRecordingGraphKeepsEveryFlushedTick) {
   }
 }
 
-TEST(RecordingNodes, NegativeStampsAreSkippedAndCounted) {
+TEST(RecordingNodes, NegativeStampsAreRecordedInThePayload) {
   const fs::path file = scratch_dir("negative") / "run.mcap";
   GraphBuilder g(registry());
   g.node("src", "test/AllFieldsSource", {{"count", std::int64_t{5}}, {"first_stamp_offset", -1.0}})
@@ -455,8 +472,50 @@ TEST(RecordingNodes, NegativeStampsAreSkippedAndCounted) {
       .edge("src.out", "rec.in");
   const RunResult res = run_graph(g.build());
   ASSERT_TRUE(res.ok) << res.error;
-  EXPECT_EQ(res.summary["rec"]["skipped_negative_stamps"], 1);
-  EXPECT_EQ(McapReader::open(file.string()).message_count(), 4u);
+  McapReader r = McapReader::open(file.string());
+  const auto ms = r.read_messages();
+  ASSERT_EQ(ms.size(), 5u);
+  // Received at run time log_time - start, stamped 1 s before that: a negative stamp, kept.
+  const std::uint64_t start = std::stoull(r.find_metadata("topspin.manifest")->entries.at("start_unix_time_ns"));
+  const std::int64_t received = static_cast<std::int64_t>(ms[0].log_time - start);
+  EXPECT_EQ(r.decode(ms[0]).stamp.ns, received - 1'000'000'000);
+  EXPECT_LT(r.decode(ms[0]).stamp.ns, 0);
+  EXPECT_EQ(r.decode(ms[1]).stamp.ns, static_cast<std::int64_t>(ms[1].log_time - start));
+}
+
+// Every compression the recorder offers gives a file that replays the original streams bit for
+// bit; zstd and lz4 files are smaller than uncompressed ones.
+TEST(RecordingNodes, EveryCompressionRecordsAndReplaysTheSameStreams) {
+  std::map<std::string, std::uintmax_t> size;
+  for (const std::string compression : {"none", "zstd", "lz4"}) {
+    SCOPED_TRACE(compression);
+    const fs::path file = scratch_dir(compression) / "run.mcap";
+    GraphBuilder g(registry());
+    g.node("src", "test/AllFieldsSource", {{"count", std::int64_t{200}}})
+        .node("tick", "core/Ticker", {{"period", 0.003}, {"count", std::int64_t{300}}})
+        .node("rec", "core/Recorder",
+              {{"file", file.string()}, {"compression", compression}, {"chunk_size", std::int64_t{16384}}})
+        .node("cap", "test/Capture")
+        .edge("src.out", "rec.in")
+        .edge("tick.out", "rec.in", Duration::milliseconds(2))
+        .edge("src.out", "cap.in")
+        .edge("tick.out", "cap.in", Duration::milliseconds(2))
+        .seed(5);
+    const RunResult a = run_graph(g.build());
+    ASSERT_TRUE(a.ok) << a.error;
+    EXPECT_EQ(a.summary["rec"]["compression"], compression);
+    const auto original = by_topic(captured("cap"));
+    McapReader r = McapReader::open(file.string());
+    ASSERT_EQ(r.status(), McapReadStatus::kComplete) << r.status_text();
+    ASSERT_GT(r.chunks().size(), 3u);
+    for (const auto& c : r.chunks()) EXPECT_EQ(c.compression, compression == "none" ? "" : compression);
+    const RunResult b = run_graph(replay_graph(file, {{"keep_stamps", true}}, {"src.out", "tick.out"}));
+    ASSERT_TRUE(b.ok) << b.error;
+    EXPECT_EQ(by_topic(captured("cap2"), "replay."), original);
+    size[compression] = fs::file_size(file);
+  }
+  EXPECT_LT(size["zstd"], size["none"]);
+  EXPECT_LT(size["lz4"], size["none"]);
 }
 
 using topspin::testing::parse_csv;
