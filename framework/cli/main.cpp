@@ -5,6 +5,7 @@
 //   topspin graph GRAPH --format dot|mermaid
 //   topspin plugins [--json]             every node type with its ports and parameters
 //   topspin describe TYPE [--json]       one node type
+//   topspin mcap info|cat FILE ...       quick looks into MCAP recordings (mcap_command.cpp)
 //   topspin <command> ...                commands contributed by plugins (otg, calibrate, ...)
 #include <spdlog/spdlog.h>
 
@@ -17,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "mcap_command.h"
 #include "topspin/graph.h"
 #include "topspin/plugin_loader.h"
 #include "topspin/runtime.h"
@@ -43,12 +45,16 @@ commands:
       --summary FILE.json      write the metrics nodes report, keyed by node name
       --record FILE.mcap       record outputs into an MCAP file
       --record-outputs A,B     only these outputs ("node.port"); default: all
+      --record-compression C   zstd (default), lz4 or none
       --log-level LEVEL        trace|debug|info|warn|error|off
       --workers N              real-time worker threads (default: all cores, at least 2)
   validate GRAPH [--set KEY=VALUE]...   check a graph; prints every problem, exit 2 if any
   graph GRAPH --format dot|mermaid [--set KEY=VALUE]...
   plugins [--json]           list plugins and every node type with ports and parameters
   describe TYPE [--json]     describe one node type
+  mcap info FILE             summary of an MCAP file: status, time range, chunks and their
+                             compression, messages per channel
+  mcap cat FILE [--topic T]...   its messages as JSON lines (default: every topic)
   help                       this text; `topspin --version` prints the version
 
 exit codes: 0 success, 1 run-time failure, 2 invalid input
@@ -75,7 +81,8 @@ void load_plugins(topspin::PluginSet& plugins, const std::vector<std::string>& e
 // Parse, load the plugins the graph names, validate. Throws GraphError.
 topspin::ResolvedGraph load_graph(const std::string& file, const std::vector<std::string>& overrides,
                                   topspin::PluginSet& plugins, const std::string& record_file = {},
-                                  const std::vector<std::string>& record_outputs = {}) {
+                                  const std::vector<std::string>& record_outputs = {},
+                                  const std::string& record_compression = {}) {
   topspin::ParsedGraph parsed = topspin::parse_graph_file(file, overrides);
   std::vector<std::string> extra;
   for (const auto& [path, where] : parsed.plugin_path) extra.push_back(path);
@@ -91,6 +98,7 @@ topspin::ResolvedGraph load_graph(const std::string& file, const std::vector<std
   }
   Json fragment;
   fragment["nodes"]["__recorder"] = {{"type", "core/Recorder"}, {"params", {{"file", record_file}}}};
+  if (!record_compression.empty()) fragment["nodes"]["__recorder"]["params"]["compression"] = record_compression;
   fragment["edges"] = Json::array();
   for (const auto& o : outputs) fragment["edges"].push_back({{"from", o}, {"to", "__recorder.in"}, {"queue", 4096}});
   return topspin::validate_graph(topspin::with_fragment(parsed, fragment, "<--record>"), plugins);
@@ -220,7 +228,7 @@ int cmd_validate_or_graph(Args& args, bool render) {
 int cmd_run(Args& args) {
   const std::string file = args.next("graph file");
   std::vector<std::string> overrides, record_outputs;
-  std::string summary_file, stats_json, record_file, log_level;
+  std::string summary_file, stats_json, record_file, record_compression, log_level;
   bool stats = false;
   topspin::RunOptions options;
   while (!args.done()) {
@@ -241,6 +249,7 @@ int cmd_run(Args& args) {
     else if (a == "--summary") summary_file = args.next("file");
     else if (a == "--record") record_file = args.next("file");
     else if (a == "--record-outputs") record_outputs = split_commas(args.next("outputs"));
+    else if (a == "--record-compression") record_compression = args.next("compression");
     else if (a == "--log-level") log_level = args.next("level");
     else if (a == "--workers") options.workers = std::stoi(args.next("count"));
     else throw std::invalid_argument("unknown option '" + a + "'");
@@ -252,9 +261,11 @@ int cmd_run(Args& args) {
     spdlog::set_level(spdlog::level::from_str(log_level));
   }
   if (!record_outputs.empty() && record_file.empty()) throw std::invalid_argument("--record-outputs needs --record");
+  if (!record_compression.empty() && record_file.empty())
+    throw std::invalid_argument("--record-compression needs --record");
 
   topspin::PluginSet plugins;
-  topspin::ResolvedGraph graph = load_graph(file, overrides, plugins, record_file, record_outputs);
+  topspin::ResolvedGraph graph = load_graph(file, overrides, plugins, record_file, record_outputs, record_compression);
   for (const auto& w : graph.warnings) std::cerr << w.format() << "\n";
   options.plugins = plugins.manifest_entries();
   options.cancel = &g_interrupted;
@@ -331,6 +342,9 @@ int main(int argc, char** argv) {
     if (cmd == "graph") return cmd_validate_or_graph(args, true);
     if (cmd == "plugins") return cmd_plugins(args);
     if (cmd == "describe") return cmd_describe(args);
+    if (cmd == "mcap")
+      return topspin::cli::run_mcap_command({args.items.begin() + static_cast<long>(args.i), args.items.end()},
+                                            std::cout, std::cerr);
     return cmd_plugin_command(cmd, args);
   } catch (const topspin::GraphError& e) {
     std::cerr << e.format();
