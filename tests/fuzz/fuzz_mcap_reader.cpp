@@ -23,7 +23,7 @@ void run(const std::string& bytes, bool use_summary) {
   topspin::McapReaderOptions options;
   options.use_summary = use_summary;
   // A small limit keeps a bomb's output (and each run) small; the limit logic is what is tested.
-  options.max_chunk_uncompressed_size = 16u << 20;
+  options.max_chunk_uncompressed_size = 1u << 20;
   topspin::McapReader reader = topspin::McapReader::from_bytes(bytes, options);
   check(!reader.status_text().empty());
   check(reader.stop_offset() <= reader.file_size());
