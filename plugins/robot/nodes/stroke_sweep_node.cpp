@@ -40,7 +40,11 @@ class StrokeSweepNode final : public Node {
         .param(ParamSpec::reals("pitch_deg", {15.0, -15.0}).unit("deg").range(-60, 60).doc("Racket pitch per stroke, cycled (topspin/backspin-like)."))
         .param(ParamSpec::real("position_noise", 0.05).unit("m").range(0, 1).doc("Initial error of the predicted hitting point."))
         .param(ParamSpec::real("time_noise", 0.02).unit("s").range(0, 1).doc("Initial error of the predicted hitting time."))
-        .param(ParamSpec::integer("strokes", 0).range(0, 1000000).doc("Number of strokes (0: until the run ends)."));
+        .param(ParamSpec::integer("strokes", 0).range(0, 1000000).doc("Number of strokes (0: until the run ends)."))
+        .rule([](const Params& p) {
+          if (!(p.real("stop_before") < p.real("lead")))
+            throw std::invalid_argument("parameter 'stop_before' must be below 'lead'");
+        });
   }
 
   void configure(NodeContext& ctx) override {
@@ -49,7 +53,6 @@ class StrokeSweepNode final : public Node {
     period_ = p.real("period");
     lead_ = p.real("lead");
     stop_before_ = p.real("stop_before");
-    if (!(stop_before_ < lead_)) throw std::invalid_argument("parameter 'stop_before' must be below 'lead'");
     center_ = vector3(p.reals("center"));
     amplitude_ = vector3(p.reals("amplitude"));
     velocity_ = vector3(p.reals("velocity"));

@@ -125,28 +125,37 @@ class LogoDetectorNode final : public Node {
                    .range(0, 4000)
                    .doc("... to (0: 0.75 of the crop's shorter side)."))
         .doc("Pipeline and options: plugins/vision/logo/include/topspin/logo/logo_image_processing.h. See docs/spin.md.");
+    s.rule([](const Params& p) {
+      if (const std::string why = options_from(p).validate(); !why.empty()) throw std::invalid_argument(why);
+    });
     return s;
+  }
+
+  // The image processing's options for validated parameters.
+  static logo::LogoImageProcessingOptions options_from(const Params& p) {
+    logo::LogoImageProcessingOptions o;
+    o.segment_fit = p.boolean("segment_fit");
+    o.dark_fraction = p.real("dark_fraction");
+    o.difference_fraction = p.real("difference_fraction");
+    o.reference_crops = static_cast<int>(p.integer("reference_crops"));
+    o.min_reference_crops = static_cast<int>(p.integer("min_reference_crops"));
+    o.min_logo_pixels = static_cast<int>(p.integer("min_logo_pixels"));
+    o.max_centre_beyond_limb = p.real("max_centre_beyond_limb");
+    o.rim_band_px = p.real("rim_band_px");
+    o.closing_px = static_cast<int>(p.integer("closing_px"));
+    o.reference_radius_px = p.real("reference_radius_px");
+    o.edge_rays = static_cast<int>(p.integer("edge_rays"));
+    o.edge_outlier_px = p.real("edge_outlier_px");
+    o.min_ball_contrast = p.real("min_ball_contrast");
+    o.min_ball_radius_px = p.real("min_ball_radius_px");
+    o.max_ball_radius_px = p.real("max_ball_radius_px");
+    return o;
   }
 
   void configure(NodeContext& ctx) override {
     const Params& p = ctx.params();
     logo_ = domain_params::ball_logo_from_params(p, ctx.name());
-    options_.segment_fit = p.boolean("segment_fit");
-    options_.dark_fraction = p.real("dark_fraction");
-    options_.difference_fraction = p.real("difference_fraction");
-    options_.reference_crops = static_cast<int>(p.integer("reference_crops"));
-    options_.min_reference_crops = static_cast<int>(p.integer("min_reference_crops"));
-    options_.min_logo_pixels = static_cast<int>(p.integer("min_logo_pixels"));
-    options_.max_centre_beyond_limb = p.real("max_centre_beyond_limb");
-    options_.rim_band_px = p.real("rim_band_px");
-    options_.closing_px = static_cast<int>(p.integer("closing_px"));
-    options_.reference_radius_px = p.real("reference_radius_px");
-    options_.edge_rays = static_cast<int>(p.integer("edge_rays"));
-    options_.edge_outlier_px = p.real("edge_outlier_px");
-    options_.min_ball_contrast = p.real("min_ball_contrast");
-    options_.min_ball_radius_px = p.real("min_ball_radius_px");
-    options_.max_ball_radius_px = p.real("max_ball_radius_px");
-    if (const std::string why = options_.validate(); !why.empty()) throw std::invalid_argument(ctx.name() + ": " + why);
+    options_ = options_from(p);  // valid: a rule of the spec
     ctx.on_packet("crops", [this, &ctx](const Packet& packet) {
       on_crop(ctx, packet.get<msg::BallCrop>(), packet.stamp);
     });

@@ -21,6 +21,13 @@ inline void add_ball_logo_params(NodeSpec& spec) {
                  .unit("rad")
                  .range(0, 1.3)
                  .doc("Half width of the light key stripe from the logo's centre to its rim (0: a plain disc)."));
+  spec.rule([](const Params& p) {
+    domain::BallLogo logo;
+    logo.angular_radius = p.real("logo_angular_radius");
+    logo.key_half_width = p.real("logo_key_half_width");
+    if (const std::string why = logo.validate(); !why.empty())
+      throw std::invalid_argument("parameters 'logo_angular_radius' and 'logo_key_half_width': " + why);
+  });
 }
 
 // Throws std::invalid_argument naming the node when the two do not fit together.
