@@ -218,8 +218,12 @@ TEST(McapConformance, TruncatedFileStreamsUpToTheLastCompleteChunk) {
   EXPECT_EQ(theirs["stream"]["complete"], false);
 }
 
-TEST(McapConformance, RecordingOfARealGraphRun) {
-  const fs::path dir = scratch_dir("graph");
+// A recording made by core/Recorder, uncompressed and with lz4 chunks (@mcap/core decompresses
+// them through lz4_frame.mjs, our small decoder written from the LZ4 frame format; Node.js 20 has
+// no zstd, so zstd chunks are checked in framework_mcap_test against libzstd's streaming output).
+void check_graph_recording(const std::string& compression) {
+  SCOPED_TRACE(compression);
+  const fs::path dir = scratch_dir("graph_" + compression);
   const fs::path file = dir / "run.mcap";
   PluginSet plugins;
   plugins.load_file(std::string(TOPSPIN_TEST_PLUGIN_DIR) + "/libtopspin-core.so");
@@ -227,7 +231,7 @@ TEST(McapConformance, RecordingOfARealGraphRun) {
   g.node("tick", "core/Ticker", {{"period", 0.01}, {"count", std::int64_t{50}}})
       .node("slow", "core/Ticker", {{"period", 0.03}, {"count", std::int64_t{10}}, {"label", std::string("slow")}})
       .node("rec", "core/Recorder",
-            {{"file", file.string()}, {"chunk_size", std::int64_t{600}}, {"compression", std::string("none")}})
+            {{"file", file.string()}, {"chunk_size", std::int64_t{600}}, {"compression", compression}})
       .edge("tick.out", "rec.in")
       .edge("slow.out", "rec.in")
       .seed(11);
@@ -236,11 +240,18 @@ TEST(McapConformance, RecordingOfARealGraphRun) {
   const Json ours = our_report(file);
   ASSERT_EQ(ours["status"], "complete");
   EXPECT_EQ(ours["messageCount"], 60);
+  McapReader r = McapReader::open(file.string());
+  ASSERT_GT(r.chunks().size(), 3u);
+  EXPECT_EQ(r.chunks()[0].compression, compression == "none" ? "" : compression);
   const Json theirs = node_report(file);
   ASSERT_FALSE(theirs.is_null());
   expect_agree(ours, theirs["indexed"], "@mcap/core McapIndexedReader");
   expect_agree(ours, theirs["stream"], "@mcap/core McapStreamReader");
   EXPECT_EQ(theirs["indexed"]["metadataNames"], Json::array({"topspin.manifest"}));
 }
+
+TEST(McapConformance, RecordingOfARealGraphRun) { check_graph_recording("none"); }
+
+TEST(McapConformance, Lz4RecordingOfARealGraphRun) { check_graph_recording("lz4"); }
 
 }  // namespace

@@ -16,6 +16,10 @@
 // lines are hashed with 64-bit FNV-1a, printed as 16 hex digits.
 import { readFileSync } from "node:fs";
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
+import { lz4FrameDecompress } from "./lz4_frame.mjs";
+
+// lz4 chunks through our own small decoder (lz4_frame.mjs); zstd has none under Node.js 20.
+const decompressHandlers = { lz4: lz4FrameDecompress };
 
 const file = process.argv[2];
 if (!file) {
@@ -164,7 +168,7 @@ async function readIndexed() {
     size: async () => BigInt(bytes.length),
     read: async (offset, length) => bytes.subarray(Number(offset), Number(offset + length)),
   };
-  const reader = await McapIndexedReader.Initialize({ readable });
+  const reader = await McapIndexedReader.Initialize({ readable, decompressHandlers });
   const messages = [];
   for await (const m of reader.readMessages({ validateCrcs: true })) messages.push(m);
   const metadataNames = [];
@@ -178,7 +182,7 @@ async function readIndexed() {
 }
 
 function readStream() {
-  const reader = new McapStreamReader({ validateCrcs: true });
+  const reader = new McapStreamReader({ validateCrcs: true, decompressHandlers });
   reader.append(bytes);
   const channels = new Map();
   const schemas = new Map();
