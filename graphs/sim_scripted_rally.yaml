@@ -1,7 +1,7 @@
 # The world's closed loop with a scripted stand-in robot: a human opponent plays I-play with
 # topspin and backspin mixed, sim/ScriptedRacket returns every ball it can, the referee scores.
 #
-#   world (sim/BallWorld, human, i_play) --truth/events--> robot (sim/ScriptedRacket)
+#   world (sim/BallWorld, human, i_play) --truth/config/events--> robot (sim/ScriptedRacket)
 #   robot.racket --(1 ms delay: closes the loop)--> world.racket
 #   world.truth -> observe (sim/ObservationModel) -> count;  world.outcomes -> outcomes.csv
 #
@@ -36,6 +36,7 @@ nodes:
     type: core/Counter
 edges:
   - {from: world.truth, to: robot.truth, name: truth_to_robot}
+  - {from: world.config, to: robot.config, name: config_to_robot}
   - {from: world.events, to: robot.events, name: events_to_robot}
   - {from: robot.racket, to: world.racket, delay: 0.001, name: racket_loop}
   - {from: world.truth, to: observe.truth, name: truth_to_cameras}

@@ -10,7 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "../estimation_nodes/node_test_support.h"
-#include "eval_messages.h"
+#include "topspin/messages.h"
 #include "topspin/domain/ball_flight_id.h"
 
 namespace topspin::est_test {
@@ -51,7 +51,7 @@ TEST(CsvFlightSource, IndexLabelsUnitsTransformAndTimeline) {
   const RunResult r = run_yaml(source_graph(d, params), &cap);
   ASSERT_TRUE(r.ok) << r.error;
   const auto obs = cap.of<msg::BallObservation>("src.observations");
-  const auto labels = cap.of<eval::FlightLabel>("src.labels");
+  const auto labels = cap.of<msg::RecordedFlightLabel>("src.labels");
   ASSERT_EQ(obs.size(), 5u);
   ASSERT_EQ(labels.size(), 2u);
   EXPECT_EQ(obs[0].first, Time::from_seconds(1.0));
@@ -74,7 +74,7 @@ TEST(CsvFlightSource, IndexLabelsUnitsTransformAndTimeline) {
                       "extension: a.csv"),
       &cap2);
   ASSERT_TRUE(r2.ok) << r2.error;
-  const auto l2 = cap2.of<eval::FlightLabel>("src.labels");
+  const auto l2 = cap2.of<msg::RecordedFlightLabel>("src.labels");
   ASSERT_EQ(l2.size(), 1u);
   EXPECT_EQ(l2[0].second.label, "top");
 }
@@ -105,10 +105,16 @@ TEST(CsvFlightSource, EmptyOrMalformedFilesStopTheGraphNamingFileAndLine) {
   r = run_yaml(source_graph(e, ""));
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.error.find((e / "only.csv").string() + ":1: no data rows after the header"), std::string::npos) << r.error;
-  // A bad transform is refused before anything runs.
-  r = run_yaml(source_graph(d, "rotation: [1, 0, 0, 0, 1, 0, 0, 0, -1]"));
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.error.find("rigid transform"), std::string::npos) << r.error;
+  // A bad transform is refused by validation (a rule of the node type), before anything runs.
+  try {
+    (void)run_yaml(source_graph(d, "rotation: [1, 0, 0, 0, 1, 0, 0, 0, -1]"));
+    ADD_FAILURE() << "a reflection validated as the rotation";
+  } catch (const GraphError& e) {
+    EXPECT_NE(std::string(e.what()).find("node 'src' (eval/CsvFlightSource): CsvFlightFormat: rotation must be "
+                                         "orthonormal with determinant +1 (a rigid transform)"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // Two bouncing flights in a dataset frame whose surface lies 30 mm above z = 0, with times of
@@ -145,7 +151,7 @@ TEST(CsvFlightSource, RecordedTimelineKeepsTheFilesTimesWithGlobalAndPerFileOffs
   RunResult r = run_yaml(
       source_graph(d, "index: index.txt, timeline: recorded, time_offset: -0.2, time_offset_column: offset"), &cap);
   ASSERT_TRUE(r.ok) << r.error;
-  const auto labels = cap.of<eval::FlightLabel>("src.labels");
+  const auto labels = cap.of<msg::RecordedFlightLabel>("src.labels");
   ASSERT_EQ(labels.size(), 2u);
   // File time 100.1 s (the synthetic flights start at 0.1 s), minus 0.2, minus the file's offset.
   EXPECT_NEAR(labels[0].second.start_time.to_seconds(), 100.1 - 0.2 - 99.5, 1e-6);

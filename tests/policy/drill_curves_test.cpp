@@ -27,13 +27,13 @@ struct TempFolder {
 // strokes 31..60 alternate 0.1 and 0.3 m so the last-50 mean is checkable.
 std::string outcomes_csv() {
   std::ostringstream s;
-  s << "stamp_s,flight,hit,returned,error_to_target,note\n";
+  s << "stamp_s,flight,hit,returned,error_to_target,result,note\n";
   for (int i = 0; i < 60; ++i) {
     const bool hit = i >= 30 || i % 2 == 0;
     const bool ret = hit;
     const double err = i < 30 ? 0.5 : (i % 2 == 0 ? 0.1 : 0.3);
-    s << i << ',' << i << ',' << hit << ',' << ret << ',' << err << ",\"{\"\"result\"\":\"\""
-      << (ret ? "returned" : "missed") << "\"\"}\"\n";
+    // The note (for people) says otherwise: the typed result column is what counts.
+    s << i << ',' << i << ',' << hit << ',' << ret << ',' << err << ',' << (ret ? 0 : 1) << ",\"{\"\"result\"\":\"\"net\"\"}\"\n";
   }
   return s.str();
 }
@@ -79,6 +79,14 @@ TEST(DrillCurves, MalformedFilesNameTheLine) {
   err.str("");
   EXPECT_EQ(learn_curves_command({file.string()}, out, err), 1);
   EXPECT_THAT(err.str(), HasSubstr("no column 'returned'"));
+  std::ofstream(file) << "hit,returned,error_to_target,result\n1,1,0.2,0\n0,0,0,7\n";
+  err.str("");
+  EXPECT_EQ(learn_curves_command({file.string()}, out, err), 1);
+  EXPECT_THAT(err.str(), HasSubstr(file.string() + ":3: result 7 is not a stroke result"));
+  std::ofstream(file) << "hit,returned,error_to_target,result\n1,1,0.2,returned\n";
+  err.str("");
+  EXPECT_EQ(learn_curves_command({file.string()}, out, err), 1);
+  EXPECT_THAT(err.str(), HasSubstr(file.string() + ":2: result is not an integer"));
   EXPECT_EQ(learn_curves_command({}, out, err), 2);
   EXPECT_EQ(learn_curves_command({"--bogus"}, out, err), 2);
 }

@@ -150,8 +150,16 @@ TEST(LearnedStrokeNode, RefusesCorruptAndMismatchedPolicies) {
   refused(std::string(kFast) + ", algorithm: td3, load_path: " + path, "trained with aprg");
   // Another critic ensemble (the node's parameter reaches the learner).
   refused(std::string(kFast) + ", critic_ensemble: 2, load_path: " + path, "critic ensemble has 3 members, expected 2");
-  // Frozen without a file.
-  refused(std::string(kFast) + ", mode: frozen", "needs load_path");
+  // Frozen without a file: refused by validation, naming the node and both parameters.
+  try {
+    run_text(loop_graph(std::string(kFast) + ", mode: frozen", "balls: 3"));
+    ADD_FAILURE() << "mode: frozen without load_path validated";
+  } catch (const GraphError& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "node 'policy' (policy/LearnedStroke): parameter 'mode' = frozen needs parameter 'load_path'"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(LearnedStrokeNode, AModelBaseStartsFromTheModelStroke) {
@@ -261,18 +269,22 @@ TEST(HeuristicStrokeNode, PublishesATargetPerPredictionFromTheSpin) {
   EXPECT_EQ(r.summary["stroke"]["invalid"], 0);
   EXPECT_EQ(r.summary["world"]["strokes"], 20);
   EXPECT_EQ(r.summary["world"]["no_target"], 0);
-  // Bad parameters are refused when the graph is validated or configured.
+  // Bad parameters are refused when the graph is validated.
   std::string bad = g;
   bad.replace(bad.find("[2.3, 0.0]"), 10, "[1.0, 0.0]");
-  const RunResult b = run_text(bad);
-  EXPECT_FALSE(b.ok);
-  EXPECT_NE(b.error.find("opponent's half"), std::string::npos) << b.error;
+  try {
+    run_text(bad);
+    ADD_FAILURE() << "a goal on the robot's half validated";
+  } catch (const GraphError& e) {
+    EXPECT_NE(std::string(e.what()).find("opponent's half"), std::string::npos) << e.what();
+  }
 }
 
 // The referee's "out" (a hit that never touched the table) is learned with its landing on the
 // extended table plane, not as the failure "ball stayed at the robot" (which tells the critic a
 // ball hit too long went short).
 #include "../../plugins/policy/nodes/stroke_messages.h"
+#include "topspin/policy/drill_curves.h"
 
 TEST(StrokeMessages, OutBallsGetTheirExtrapolatedLandingOthersDoNot) {
   msg::StrokeOutcome o;
@@ -280,7 +292,10 @@ TEST(StrokeMessages, OutBallsGetTheirExtrapolatedLandingOthersDoNot) {
   o.hit = true;
   o.returned = false;
   o.ball_state_at_hit.head<3>() = Eigen::Vector3d(0.3, 0.1, 0.25);
-  o.note = R"({"result":"out","velocity_after":[6.0,0.5,1.5]})";
+  o.result = msg::StrokeOutcome::Result::kOut;
+  o.velocity_after = Eigen::Vector3d(6.0, 0.5, 1.5);
+  // The note is for people: a velocity written there is never read.
+  o.note = R"({"result":"out","velocity_after":[1.0,0.0,0.0]})";
   ASSERT_FALSE(policy::result_from_outcome(o).landed());  // no landing point: a failure to the learner
   const auto x = policy::extrapolated_out(o, 0.02, 9.81);
   ASSERT_TRUE(x.has_value());
@@ -300,10 +315,17 @@ TEST(StrokeMessages, OutBallsGetTheirExtrapolatedLandingOthersDoNot) {
   missed.hit = false;
   EXPECT_FALSE(policy::extrapolated_out(missed).has_value());
   msg::StrokeOutcome no_velocity = o;
-  no_velocity.note = R"({"result":"out"})";
+  no_velocity.velocity_after.reset();
   EXPECT_FALSE(policy::extrapolated_out(no_velocity).has_value());
-  no_velocity.note = "not json";
-  EXPECT_FALSE(policy::extrapolated_out(no_velocity).has_value());
+}
+
+TEST(StrokeMessages, DrillCurvesNameEveryResultAsTheMessageDoes) {
+  // topspin learn-curves reads the `result` column without the framework: its names must be the
+  // message's, number for number.
+  for (int r = 0; r <= static_cast<int>(msg::StrokeOutcome::Result::kDoubleHit); ++r)
+    EXPECT_EQ(policy::stroke_result_name(r), msg::to_string(static_cast<msg::StrokeOutcome::Result>(r))) << r;
+  EXPECT_THROW(policy::stroke_result_name(7), std::runtime_error);
+  EXPECT_THROW(policy::stroke_result_name(-1), std::runtime_error);
 }
 
 TEST(StrokeMessages, ALaterHitMovesTheHittingPointVelocitySpinAndTime) {

@@ -20,6 +20,7 @@ nodes:
   probe: {type: test/Probe}
 edges:
   - {from: world.truth, to: probe.in}
+  - {from: world.config, to: probe.in}
   - {from: world.events, to: probe.in}
   - {from: world.labels, to: probe.in}
   - {from: world.outcomes, to: probe.in}
@@ -42,7 +43,9 @@ TEST(BallWorld, MachineTruthIsAFixedRateFiniteStreamThatStopsAfterTheLastBall) {
     ASSERT_TRUE(b.valid);
     ASSERT_TRUE(b.position.allFinite() && b.velocity.allFinite() && b.spin.allFinite());
     flights.insert(b.flight);
-    if (b.note.empty()) {
+    if (b.sample == msg::BallState::Sample::kGrid) {
+      EXPECT_TRUE(b.event.empty());
+      EXPECT_TRUE(b.note.empty());
       ++grid;
       // On the 1 ms grid, exactly.
       EXPECT_EQ(d->stamp.ns % 1000000, 0) << to_string(d->stamp);
@@ -59,29 +62,46 @@ TEST(BallWorld, MachineTruthIsAFixedRateFiniteStreamThatStopsAfterTheLastBall) {
   EXPECT_EQ(flights.size(), 3u);
   EXPECT_EQ(r.summary["world"]["truth_samples"].get<int>(), static_cast<int>(truth.size()));
 
-  // Events: the world_config first, then launch -> bounce on the robot's half -> floor, 3 times.
+  // The configuration once, at the start; then launch -> bounce on the robot's half -> floor, 3 times.
+  const auto config = from("probe", "world.config");
+  ASSERT_EQ(config.size(), 1u);
+  EXPECT_EQ(config.front()->stamp.ns, 0);
+  const auto& c = config.front()->as<msg::WorldConfig>();
+  EXPECT_EQ(c.source, "ball_machine");
+  EXPECT_EQ(c.drill, "");
+  ASSERT_EQ(c.goals.size(), 1u);
+  EXPECT_EQ(c.goals[0], Eigen::Vector2d(2.4, 0.0));
+  EXPECT_EQ(c.step, 1e-4);
+  EXPECT_EQ(c.ball_radius, 0.02);
+  EXPECT_EQ(c.table_length, 2.74);
   const auto events = from("probe", "world.events");
   ASSERT_FALSE(events.empty());
-  EXPECT_EQ(events.front()->as<Event>().name, "world_config");
+  EXPECT_GE(events.front()->stamp, config.front()->stamp);
   std::vector<std::string> names;
-  for (const Delivery* d : events) names.push_back(d->as<Event>().name);
+  for (const Delivery* d : events) names.push_back(d->as<msg::WorldEvent>().name);
+  EXPECT_EQ(names.front(), "launch");
   EXPECT_EQ(std::count(names.begin(), names.end(), "launch"), 3);
   EXPECT_EQ(std::count(names.begin(), names.end(), "bounce_robot_half"), 3);
+  int rally = 0;
   for (const Delivery* d : events) {
-    if (d->as<Event>().name != "launch") continue;
-    const Json j = parse_detail(*d);
-    EXPECT_EQ(j["kind"], "ball_machine");
-    EXPECT_EQ(j["label"], "ball_machine:topspin_high");
-    EXPECT_NEAR(j["t"].get<double>(), d->stamp.to_seconds(), 1e-9);
+    const auto& e = d->as<msg::WorldEvent>();
+    EXPECT_GE(e.flight, 1);
+    if (e.name != "launch") continue;
+    EXPECT_EQ(e.launch_kind, "ball_machine");
+    EXPECT_EQ(e.label, "ball_machine:topspin_high");
+    EXPECT_EQ(e.spin_class, "topspin_high");
+    EXPECT_EQ(e.rally, ++rally);  // every machine ball is a new rally
+    EXPECT_EQ(e.flight_in_rally, 1);
+    EXPECT_NEAR(e.t, d->stamp.to_seconds(), 1e-9);
     // Topspin on a ball flying toward the robot: w_y < 0 (Table 4.5: -28.9 rev/s).
-    EXPECT_LT(j["spin"][1].get<double>(), -150.0);
+    EXPECT_LT(e.spin.y(), -150.0);
   }
 
   // Labels: one per flight, with the crossing of x = 0.1 after the bounce, no racket.
   const auto labels = from("probe", "world.labels");
   ASSERT_EQ(labels.size(), 3u);
   for (const Delivery* d : labels) {
-    const auto& l = d->as<FlightLabel>();
+    const auto& l = d->as<msg::SimFlightLabel>();
     EXPECT_EQ(l.kind, "ball_machine");
     EXPECT_EQ(l.spin_class, "topspin_high");
     EXPECT_TRUE(l.toward_robot);
@@ -127,13 +147,20 @@ TEST(BallWorld, MachineTruthIsAFixedRateFiniteStreamThatStopsAfterTheLastBall) {
   const auto outcomes = from("probe", "world.outcomes");
   ASSERT_EQ(outcomes.size(), 3u);
   std::set<std::int64_t> label_flights;
-  for (const Delivery* d : labels) label_flights.insert(d->as<FlightLabel>().flight);
+  for (const Delivery* d : labels) label_flights.insert(d->as<msg::SimFlightLabel>().flight);
   for (const Delivery* d : outcomes) {
     const auto& o = d->as<msg::StrokeOutcome>();
     EXPECT_FALSE(o.hit);
     EXPECT_FALSE(o.returned);
     EXPECT_TRUE(label_flights.count(o.flight)) << o.flight;
-    EXPECT_EQ(Json::parse(o.note)["result"], "missed");
+    EXPECT_EQ(o.result, msg::StrokeOutcome::Result::kMissed);
+    EXPECT_FALSE(o.landed);
+    EXPECT_FALSE(o.velocity_after.has_value());  // no racket contact
+    EXPECT_FALSE(o.reward.has_value());
+    EXPECT_EQ(o.index_in_rally, 1);
+    EXPECT_GE(o.rally, 1);
+    EXPECT_EQ(o.incoming, "ball_machine:topspin_high");
+    EXPECT_EQ(o.face, "");
   }
 }
 
@@ -141,16 +168,38 @@ TEST(BallWorld, ContactSamplesBracketEveryBounceExactly) {
   const RunResult r = bench().run_text(kMachineGraph);
   ASSERT_TRUE(r.ok) << r.error;
   const auto truth = from("probe", "world.truth");
+  using Sample = msg::BallState::Sample;
   int bounces = 0, launches = 0, ends = 0;
+  std::int64_t flight = -1;
   for (std::size_t i = 0; i < truth.size(); ++i) {
     const auto& b = truth[i]->as<msg::BallState>();
-    if (b.note == "launch:ball_machine") ++launches;
-    if (b.note.starts_with("end:")) ++ends;
-    if (b.note != "before:bounce_robot_half") continue;
+    // Every flight starts with its launch sample, and the note repeats the marks for people.
+    if (b.flight != flight) {
+      EXPECT_EQ(b.sample, Sample::kLaunch) << to_string(truth[i]->stamp);
+      flight = b.flight;
+    }
+    if (b.sample == Sample::kLaunch) {
+      ++launches;
+      EXPECT_EQ(b.event, "ball_machine");
+      EXPECT_EQ(b.note, "launch:ball_machine");
+    }
+    if (b.sample == Sample::kEnd) {
+      ++ends;
+      EXPECT_EQ(b.event, "floor");
+      EXPECT_TRUE(i + 1 == truth.size() || truth[i + 1]->as<msg::BallState>().flight != b.flight);
+    }
+    if (b.sample == Sample::kAfterContact) {
+      ASSERT_GT(i, 0u);
+      EXPECT_EQ(truth[i - 1]->as<msg::BallState>().sample, Sample::kBeforeContact);
+    }
+    if (b.sample != Sample::kBeforeContact) continue;
+    EXPECT_EQ(b.event, "bounce_robot_half");
+    EXPECT_EQ(b.note, "before:bounce_robot_half");
     ++bounces;
     ASSERT_LT(i + 1, truth.size());
     const auto& after = truth[i + 1]->as<msg::BallState>();
-    EXPECT_EQ(after.note, "after:bounce_robot_half");
+    EXPECT_EQ(after.sample, Sample::kAfterContact);
+    EXPECT_EQ(after.event, "bounce_robot_half");
     EXPECT_EQ(truth[i + 1]->stamp, truth[i]->stamp);
     EXPECT_EQ(after.position, b.position);
     EXPECT_NEAR(b.position.z(), 0.02, 1e-6);
@@ -168,6 +217,7 @@ TEST(BallWorld, ContactSamplesBracketEveryBounceExactly) {
   const RunResult r2 = bench().run_text(kMachineGraph, {"nodes.world.params.contact_samples=false"});
   ASSERT_TRUE(r2.ok) << r2.error;
   for (const Delivery* d : from("probe", "world.truth")) {
+    EXPECT_EQ(d->as<msg::BallState>().sample, msg::BallState::Sample::kGrid);
     EXPECT_TRUE(d->as<msg::BallState>().note.empty());
     EXPECT_EQ(d->stamp.ns % 1000000, 0);
   }
@@ -212,7 +262,7 @@ TEST(BallWorld, OscillatingMachineSweepsTheLandingPoint) {
   ASSERT_TRUE(r.ok) << r.error;
   double lo = 1e9, hi = -1e9;
   for (const Delivery* d : from("probe", "world.labels")) {
-    const auto& l = d->as<FlightLabel>();
+    const auto& l = d->as<msg::SimFlightLabel>();
     EXPECT_EQ(l.spin_class, "backspin_low");
     EXPECT_GT(l.start_spin.y(), 0);  // backspin toward the robot: w_y > 0
     lo = std::min(lo, l.bounce_position.y());
@@ -229,7 +279,7 @@ TEST(BallWorld, HumanServesAreLabelledAndMixTopspinAndBackspin) {
   ASSERT_TRUE(r.ok) << r.error;
   int top = 0, back = 0;
   for (const Delivery* d : from("probe", "world.labels")) {
-    const auto& l = d->as<FlightLabel>();
+    const auto& l = d->as<msg::SimFlightLabel>();
     EXPECT_EQ(l.kind, "serve");
     EXPECT_TRUE(l.label.starts_with("serve:serve:"));
     top += l.spin_class == "topspin";
@@ -241,9 +291,26 @@ TEST(BallWorld, HumanServesAreLabelledAndMixTopspinAndBackspin) {
   EXPECT_EQ(top + back, 8);
   EXPECT_GE(top, 1);
   EXPECT_GE(back, 1);
-  int hand_notes = 0;
-  for (const Delivery* d : from("probe", "world.truth")) hand_notes += d->as<msg::BallState>().note == "launch:serve";
-  EXPECT_EQ(hand_notes, 8);
+  int serve_launches = 0;
+  for (const Delivery* d : from("probe", "world.truth")) {
+    const auto& b = d->as<msg::BallState>();
+    serve_launches += b.sample == msg::BallState::Sample::kLaunch && b.event == "serve";
+  }
+  EXPECT_EQ(serve_launches, 8);
+  // The launch events carry the same spin class as the labels.
+  int classified = 0;
+  for (const Delivery* d : from("probe", "world.events")) {
+    const auto& e = d->as<msg::WorldEvent>();
+    if (e.name != "launch") continue;
+    EXPECT_EQ(e.launch_kind, "serve");
+    EXPECT_TRUE(e.spin_class == "topspin" || e.spin_class == "backspin") << e.spin_class;
+    EXPECT_TRUE(e.label.ends_with(":" + e.spin_class)) << e.label;
+    ++classified;
+  }
+  EXPECT_EQ(classified, 8);
+  const auto& c = from("probe", "world.config").front()->as<msg::WorldConfig>();
+  EXPECT_EQ(c.source, "human");
+  EXPECT_EQ(c.drill, "serve");
 }
 
 std::vector<RecordedBallState> toward_robot(const std::vector<RecordedBallState>& all) {
@@ -269,16 +336,17 @@ TEST(BallWorld, DatasetLaunchesRecordedStatesAndSubsets) {
   EXPECT_NE(r.stop_reason.find("no more balls"), std::string::npos);
   std::vector<std::string> labels;
   for (const Delivery* d : from("probe", "world.events")) {
-    if (d->as<Event>().name != "launch") continue;
-    const Json j = parse_detail(*d);
-    labels.push_back(j["label"].get<std::string>());
-    EXPECT_EQ(j["kind"], "rally_stroke");
+    const auto& e = d->as<msg::WorldEvent>();
+    if (e.name != "launch") continue;
+    labels.push_back(e.label);
+    EXPECT_EQ(e.launch_kind, "rally_stroke");
+    EXPECT_EQ(e.spin_class, "");  // recorded states carry no spin class
   }
   ASSERT_EQ(labels.size(), 2u);
   EXPECT_EQ(labels[0], "deepmind:rallies:" + std::to_string(usable[3].id));
   EXPECT_EQ(labels[1], "deepmind:rallies:" + std::to_string(usable[7].id));
   // The launch is the recorded state (converted into the table frame).
-  const auto first_launch = from("probe", "world.labels").front()->as<FlightLabel>();
+  const auto first_launch = from("probe", "world.labels").front()->as<msg::SimFlightLabel>();
   EXPECT_LT((first_launch.start_position - usable[3].position).norm(), 1e-12);
   EXPECT_LT((first_launch.start_velocity - usable[3].velocity).norm(), 1e-12);
   EXPECT_LT((first_launch.start_spin - usable[3].spin).norm(), 1e-12);
@@ -298,8 +366,8 @@ TEST(BallWorld, ServesFileIsRecognisedAsServes) {
                                                 "nodes.world.params.dataset_count=200", "nodes.world.params.balls=2"});
   ASSERT_TRUE(r.ok) << r.error;
   for (const Delivery* d : from("probe", "world.labels")) {
-    EXPECT_EQ(d->as<FlightLabel>().kind, "serve");
-    EXPECT_TRUE(d->as<FlightLabel>().label.starts_with("deepmind:serves:"));
+    EXPECT_EQ(d->as<msg::SimFlightLabel>().kind, "serve");
+    EXPECT_TRUE(d->as<msg::SimFlightLabel>().label.starts_with("deepmind:serves:"));
   }
   EXPECT_EQ(from("probe", "world.labels").size(), 2u);
 }
@@ -333,7 +401,7 @@ TEST(BallWorldBadInput, NonFiniteAndOutOfRangeParametersAreRefusedAtValidation) 
   }
 }
 
-TEST(BallWorldBadInput, InconsistentParametersFailAtStartNamingTheParameter) {
+TEST(BallWorldBadInput, InconsistentParametersAreRefusedByValidationNamingTheParameter) {
   struct Case {
     std::string override_text;
     std::string expected;
@@ -346,10 +414,9 @@ TEST(BallWorldBadInput, InconsistentParametersFailAtStartNamingTheParameter) {
       {"nodes.world.params.source=dataset", "dataset_file"},
   };
   for (const auto& c : cases) {
-    const RunResult r = bench().run_text(kMachineGraph, {c.override_text});
-    EXPECT_FALSE(r.ok) << c.override_text;
-    EXPECT_EQ(r.failed_node, "world");
-    EXPECT_NE(r.error.find(c.expected), std::string::npos) << c.override_text << ": " << r.error;
+    const std::string err = bench().validation_error(kMachineGraph, {c.override_text});
+    EXPECT_NE(err.find("node 'world' (sim/BallWorld): "), std::string::npos) << c.override_text << ": " << err;
+    EXPECT_NE(err.find(c.expected), std::string::npos) << c.override_text << ": " << err;
   }
 }
 

@@ -70,10 +70,19 @@ TEST(ScriptedRally, IPlayRalliesGoOnWithTopspinAndBackspinMixed) {
   double top_wy = 0, back_wy = 0;
   for (const Delivery* d : outcomes) {
     const auto& o = d->as<msg::StrokeOutcome>();
-    const Json note = Json::parse(o.note);
     max_len = std::max(max_len, o.rally_length);
     if (!o.returned) continue;
     EXPECT_TRUE(o.hit);
+    // The referee's verdict in typed fields: the result, the landing, the ball after the hit.
+    EXPECT_EQ(o.result, msg::StrokeOutcome::Result::kReturned);
+    EXPECT_TRUE(o.landed);
+    ASSERT_TRUE(o.velocity_after.has_value());
+    EXPECT_GT(o.velocity_after->x(), 1.0);  // back toward the opponent
+    ASSERT_TRUE(o.reward.has_value());
+    EXPECT_NEAR(*o.reward, -o.error_to_target - 0.1 * o.height_halfway, 1e-9);  // reward_alpha 0.1
+    EXPECT_TRUE(o.face == "red" || o.face == "black") << o.face;
+    EXPECT_GE(o.index_in_rally, 1);
+    EXPECT_GE(o.rally, 1);
     EXPECT_GT(o.landing_point.x(), 1.37);
     EXPECT_EQ(o.target, Eigen::Vector2d(2.4, 0.0));
     EXPECT_NEAR(o.error_to_target, (o.landing_point - o.target).norm(), 1e-12);
@@ -81,7 +90,7 @@ TEST(ScriptedRally, IPlayRalliesGoOnWithTopspinAndBackspinMixed) {
     // The spin at the hit, after the bounce: topspin stays topspin (w_y < 0 for a ball flying
     // toward -x); the table's friction turns backspin toward rolling (w_y = v_x / r < 0), so a
     // backspin ball arrives with much less topspin than a topspin ball, or still some backspin.
-    const std::string incoming = note["incoming"];
+    const std::string& incoming = o.incoming;
     if (incoming.ends_with(":topspin")) {
       ++top;
       top_wy += o.ball_state_at_hit(7);
@@ -106,14 +115,15 @@ TEST(ScriptedRally, IPlayRalliesGoOnWithTopspinAndBackspinMixed) {
 TEST(ScriptedRally, LabelsAgreeWithTheScriptedRacketsOwnPrediction) {
   const RunResult r = bench().run_file_with(kRally, with_tmp({"settings.duration=15"}, "labels"), probe_everything());
   ASSERT_TRUE(r.ok) << r.error;
-  std::map<std::int64_t, const FlightLabel*> labels;
-  for (const Delivery* d : from("probe", "world.labels")) labels[d->as<FlightLabel>().flight] = &d->as<FlightLabel>();
+  std::map<std::int64_t, const msg::SimFlightLabel*> labels;
+  for (const Delivery* d : from("probe", "world.labels"))
+    labels[d->as<msg::SimFlightLabel>().flight] = &d->as<msg::SimFlightLabel>();
   int compared = 0, counterfactual = 0;
   for (const Delivery* d : from("probe", "robot.plans")) {
     const Json p = parse_detail(*d);
     const auto it = labels.find(p["flight"].get<std::int64_t>());
     if (it == labels.end()) continue;  // still in flight at the end
-    const FlightLabel& l = *it->second;
+    const msg::SimFlightLabel& l = *it->second;
     ASSERT_TRUE(l.reaches_plane);
     EXPECT_TRUE(l.toward_robot);
     EXPECT_TRUE(l.plane_after_bounce);
@@ -154,9 +164,9 @@ TEST(ScriptedRally, ARacketInFrontOfThePlaneGivesCounterfactualPlaneLabels) {
   o.push_back("nodes.robot.params.hitting_plane_x=0.3");
   const RunResult with_racket = bench().run_file_with(kRally, with_tmp(o, "cf_racket"), probe_everything());
   ASSERT_TRUE(with_racket.ok) << with_racket.error;
-  std::vector<FlightLabel> cf;
+  std::vector<msg::SimFlightLabel> cf;
   for (const Delivery* d : from("probe", "world.labels"))
-    if (d->as<FlightLabel>().kind == "ball_machine") cf.push_back(d->as<FlightLabel>());
+    if (d->as<msg::SimFlightLabel>().kind == "ball_machine") cf.push_back(d->as<msg::SimFlightLabel>());
   EXPECT_EQ(with_racket.summary["world"]["hits"], 4);
   EXPECT_EQ(with_racket.summary["world"]["counterfactual_plane_labels"], 4);
 
@@ -165,8 +175,8 @@ TEST(ScriptedRally, ARacketInFrontOfThePlaneGivesCounterfactualPlaneLabels) {
   const RunResult without = bench().run_file_with(kRally, with_tmp(o2, "cf_none"), probe_everything());
   ASSERT_TRUE(without.ok) << without.error;
   EXPECT_EQ(without.summary["world"]["hits"], 0);
-  std::vector<FlightLabel> real;
-  for (const Delivery* d : from("probe", "world.labels")) real.push_back(d->as<FlightLabel>());
+  std::vector<msg::SimFlightLabel> real;
+  for (const Delivery* d : from("probe", "world.labels")) real.push_back(d->as<msg::SimFlightLabel>());
   ASSERT_EQ(cf.size(), 4u);
   ASSERT_EQ(real.size(), 4u);
   for (std::size_t i = 0; i < 4; ++i) {
@@ -224,7 +234,7 @@ TEST(ScriptedRally, XPlayGoalsAlternate) {
   int checked = 0;
   for (const Delivery* d : from("probe", "world.outcomes")) {
     const auto& o = d->as<msg::StrokeOutcome>();
-    const int k = Json::parse(o.note)["index_in_rally"];
+    const int k = static_cast<int>(o.index_in_rally);
     EXPECT_EQ(o.target, Eigen::Vector2d(2.2, k % 2 == 1 ? -0.3 : 0.3)) << k;
     if (o.returned) {
       EXPECT_LT(o.error_to_target, 0.05);

@@ -14,7 +14,6 @@
 #include <vector>
 
 #include "../framework/node_test_support.h"
-#include "sim_messages.h"
 #include "topspin/graph.h"
 #include "topspin/messages.h"
 #include "topspin/plugin_loader.h"

@@ -406,13 +406,15 @@ TEST(SimCamera, BadCalibrationFilesFailAtStartNamingFileLineAndField) {
 
 // ---- the truth buffer ----------------------------------------------------------------------
 
-msg::BallState state(double x, double vx, std::int64_t flight, std::string note = "") {
+using Sample = msg::BallState::Sample;
+msg::BallState state(double x, double vx, std::int64_t flight, Sample sample = Sample::kGrid, std::string event = "") {
   msg::BallState s;
   s.valid = true;
   s.position = Eigen::Vector3d(x, 0, 0.3);
   s.velocity = Eigen::Vector3d(vx, 0, 0);
   s.flight = flight;
-  s.note = std::move(note);
+  s.sample = sample;
+  s.event = std::move(event);
   return s;
 }
 Time ms(double v) { return Time::from_seconds(v / 1000.0); }
@@ -420,14 +422,14 @@ Time ms(double v) { return Time::from_seconds(v / 1000.0); }
 TEST(TruthBuffer, InterpolatesWithinAFlightAndNeverAcrossAJump) {
   TruthBuffer b;
   EXPECT_FALSE(b.at(ms(1)));
-  ASSERT_EQ(b.push(state(2.0, -5, 1, "launch:ball_machine"), ms(10)), TruthBuffer::Push::kAccepted);
+  ASSERT_EQ(b.push(state(2.0, -5, 1, Sample::kLaunch, "ball_machine"), ms(10)), TruthBuffer::Push::kAccepted);
   b.push(state(1.995, -5, 1), ms(11));
   b.push(state(1.99, -5, 1), ms(12));
   // Bounce at 12.5 ms: before/after pair with the same stamp, velocity jumps.
-  b.push(state(1.9875, -5, 1, "before:bounce_robot_half"), ms(12.5));
-  b.push(state(1.9875, -4, 1, "after:bounce_robot_half"), ms(12.5));
+  b.push(state(1.9875, -5, 1, Sample::kBeforeContact, "bounce_robot_half"), ms(12.5));
+  b.push(state(1.9875, -4, 1, Sample::kAfterContact, "bounce_robot_half"), ms(12.5));
   b.push(state(1.9855, -4, 1), ms(13));
-  b.push(state(1.9815, -4, 1, "end:floor"), ms(14));
+  b.push(state(1.9815, -4, 1, Sample::kEnd, "floor"), ms(14));
   EXPECT_FALSE(b.at(ms(9)));  // before the launch
   ASSERT_TRUE(b.at(ms(10.5)));
   EXPECT_NEAR(b.at(ms(10.5))->state.position.x(), 1.9975, 1e-12);  // Hermite of a straight line
@@ -443,7 +445,7 @@ TEST(TruthBuffer, InterpolatesWithinAFlightAndNeverAcrossAJump) {
   EXPECT_FALSE(b.covers(ms(14.1)));
   EXPECT_FALSE(b.in_play());
   // A new launch: no ball between the end and it.
-  b.push(state(2.5, -6, 2, "launch:ball_machine"), ms(30));
+  b.push(state(2.5, -6, 2, Sample::kLaunch, "ball_machine"), ms(30));
   EXPECT_FALSE(b.at(ms(25)));
   EXPECT_TRUE(b.in_play());
   // Past the newest sample: extrapolated, up to the limit.

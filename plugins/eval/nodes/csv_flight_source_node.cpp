@@ -39,7 +39,6 @@
 #include <topspin/messages.h>
 #include <topspin/plugin.h>
 
-#include "eval_messages.h"
 #include "topspin/eval/csv_flight_reader.h"
 #include "topspin/eval/flight_truth.h"
 
@@ -51,7 +50,7 @@ namespace fs = std::filesystem;
 class CsvFlightSourceNode final : public Node {
  public:
   static constexpr Output<msg::BallObservation> kObservations{"observations", "Recorded ball positions, table frame."};
-  static constexpr Output<FlightLabel> kLabels{"labels", "One label per flight (file, class label, time span)."};
+  static constexpr Output<msg::RecordedFlightLabel> kLabels{"labels", "One label per flight (file, class label, time span)."};
 
   static NodeSpec spec() {
     NodeSpec s("eval/CsvFlightSource", "Plays a folder of recorded flight CSV files as ball observations.");
@@ -105,15 +104,17 @@ class CsvFlightSourceNode final : public Node {
         throw std::invalid_argument("time_offset and time_offset_column need timeline: recorded");
       if (!p.text("time_offset_column").empty() && p.text("index").empty())
         throw std::invalid_argument("time_offset_column needs an index file (index)");
+      if (p.text("label") == "index_column" && p.text("index").empty())
+        throw std::invalid_argument("label: index_column needs an index file (index)");
+      (void)format_from(p);
     });
     return s;
   }
 
-  void configure(NodeContext& ctx) override {
-    const Params& p = ctx.params();
-    const fs::path folder = p.text("folder");
+  // The file format for validated parameters, checked (CsvFlightFormat::validate).
+  static CsvFlightFormat format_from(const Params& p) {
     CsvFlightFormat f;
-    f.delimiter = delimiter_of(p.text("delimiter"), ctx.name());
+    f.delimiter = delimiter_of(p.text("delimiter"));
     f.header = p.boolean("header");
     f.time_column = p.text("time_column");
     f.x_column = p.text("x_column");
@@ -129,11 +130,14 @@ class CsvFlightSourceNode final : public Node {
     f.translation = Eigen::Vector3d(t[0], t[1], t[2]) + Eigen::Vector3d(0, 0, p.real("z_offset"));
     f.comment_prefix = p.text("comment_prefix");
     f.min_samples = static_cast<int>(p.integer("min_samples"));
-    try {
-      f.validate();
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(ctx.name() + ": " + e.what());
-    }
+    f.validate();
+    return f;
+  }
+
+  void configure(NodeContext& ctx) override {
+    const Params& p = ctx.params();
+    const fs::path folder = p.text("folder");
+    const CsvFlightFormat f = format_from(p);  // valid: a rule of the spec
     const bool skip = p.text("on_error") == "skip";
     const std::string label_mode = p.text("label");
 
@@ -148,17 +152,17 @@ class CsvFlightSourceNode final : public Node {
     if (!index.empty()) {
       const fs::path index_path = fs::path(index).is_absolute() ? fs::path(index) : folder / index;
       const std::string name = index_path.string();
-      std::vector<CsvRow> rows;
+      std::vector<domain::CsvRow> rows;
       try {
-        rows = parse_csv(read_text_file(name), name, ',', "#");
-      } catch (const CsvError& e) {
-        throw std::runtime_error(ctx.name() + ": index file: " + e.what());
+        rows = domain::parse_csv(domain::read_text_file(name), name, ',', "#");
+      } catch (const domain::CsvError& e) {
+        throw std::runtime_error(std::string("index file: ") + e.what());
       }
-      if (rows.size() < 2) throw std::runtime_error(ctx.name() + ": index file " + name + ":1: no flights listed");
+      if (rows.size() < 2) throw std::runtime_error("index file " + name + ":1: no flights listed");
       auto col = [&](const std::string& c) {
         for (std::size_t i = 0; i < rows[0].fields.size(); ++i)
           if (rows[0].fields[i] == c) return i;
-        throw std::runtime_error(ctx.name() + ": index file " + name + ":" + std::to_string(rows[0].line) +
+        throw std::runtime_error("index file " + name + ":" + std::to_string(rows[0].line) +
                                  ": no column '" + c + "'");
       };
       const std::size_t fc = col(p.text("index_file_column"));
@@ -168,7 +172,7 @@ class CsvFlightSourceNode final : public Node {
       for (std::size_t i = 1; i < rows.size(); ++i) {
         const auto& row = rows[i];
         if (row.fields.size() <= std::max({fc, lc, oc}) || row.fields[fc].empty())
-          throw std::runtime_error(ctx.name() + ": index file " + name + ":" + std::to_string(row.line) +
+          throw std::runtime_error("index file " + name + ":" + std::to_string(row.line) +
                                    ": missing file, label or time offset field");
         const fs::path path = folder / row.fields[fc];
         std::string label;
@@ -180,14 +184,12 @@ class CsvFlightSourceNode final : public Node {
           char* end = nullptr;
           offset = std::strtod(text.c_str(), &end);
           if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(offset) || std::abs(offset) > 1e9)
-            throw std::runtime_error(ctx.name() + ": index file " + name + ":" + std::to_string(row.line) + ": " +
+            throw std::runtime_error("index file " + name + ":" + std::to_string(row.line) + ": " +
                                      offset_column + " '" + text + "' is not a time offset in seconds");
         }
         files.push_back({path, label, offset});
       }
     } else {
-      if (label_mode == "index_column")
-        throw std::invalid_argument(ctx.name() + ": label: index_column needs an index file");
       const std::string ext = p.text("extension");
       std::vector<fs::path> found;
       auto consider = [&](const fs::directory_entry& e) {
@@ -201,7 +203,7 @@ class CsvFlightSourceNode final : public Node {
       } else {
         for (const auto& e : fs::directory_iterator(folder, ec)) consider(e);
       }
-      if (ec) throw std::runtime_error(ctx.name() + ": cannot list " + folder.string() + ": " + ec.message());
+      if (ec) throw std::runtime_error("cannot list " + folder.string() + ": " + ec.message());
       std::sort(found.begin(), found.end());
       for (const auto& path : found)
         files.push_back({path, label_mode == "parent_folder" ? path.parent_path().filename().string() : "", 0.0});
@@ -209,7 +211,7 @@ class CsvFlightSourceNode final : public Node {
     const std::int64_t max_flights = p.integer("max_flights");
     if (max_flights > 0 && static_cast<std::int64_t>(files.size()) > max_flights)
       files.resize(static_cast<std::size_t>(max_flights));
-    if (files.empty()) throw std::runtime_error(ctx.name() + ": no flight files in " + folder.string());
+    if (files.empty()) throw std::runtime_error("no flight files in " + folder.string());
 
     // Read every file now, so a bad one stops the graph before anything runs.
     const bool recorded = p.text("timeline") == "recorded";
@@ -222,8 +224,8 @@ class CsvFlightSourceNode final : public Node {
       CsvFlight flight;
       try {
         flight = read_flight_csv(path.string(), f);
-      } catch (const CsvError& e) {
-        if (!skip) throw std::runtime_error(ctx.name() + ": " + e.what());
+      } catch (const domain::CsvError& e) {
+        if (!skip) throw;  // the error names the file and line
         ctx.log().warn("skipping flight file: {}", e.what());
         ++skipped_files_;
         continue;
@@ -249,7 +251,7 @@ class CsvFlightSourceNode final : public Node {
       if (const MeasuredBounce b = measure_bounce(track); b.valid) surfaces.push_back(b.point.z() - p.real("ball_radius"));
       flights_.push_back(std::move(fl));
     }
-    if (flights_.empty()) throw std::runtime_error(ctx.name() + ": every flight file was skipped");
+    if (flights_.empty()) throw std::runtime_error("every flight file was skipped");
     if (recorded) {
       std::stable_sort(flights_.begin(), flights_.end(),
                        [](const Flight& a, const Flight& b) { return a.samples.front().first < b.samples.front().first; });
@@ -305,13 +307,13 @@ class CsvFlightSourceNode final : public Node {
     std::vector<std::pair<Time, Eigen::Vector3d>> samples;
   };
 
-  static char delimiter_of(const std::string& d, const std::string& node) {
+  static char delimiter_of(const std::string& d) {
     if (d == "tab" || d == "\\t") return '\t';
     if (d == "space") return ' ';
     if (d == "semicolon") return ';';
     if (d.size() == 1 && d[0] != '"' && d[0] != '\n' && d[0] != '\r') return d[0];
-    throw std::invalid_argument(node + ": delimiter must be one character (not a quote or line break), or tab, space, "
-                                       "semicolon; not '" + d + "'");
+    throw std::invalid_argument("parameter 'delimiter' must be one character (not a quote or line break), or tab, "
+                                "space, semicolon; not '" + d + "'");
   }
 
   // Publishes everything stamped now, then schedules the next sample.
@@ -321,7 +323,7 @@ class CsvFlightSourceNode final : public Node {
       const auto& [stamp, position] = fl.samples[si_];
       if (stamp > ctx.now()) break;
       if (si_ == 0) {
-        FlightLabel label;
+        msg::RecordedFlightLabel label;
         label.flight = fl.id;
         label.file = fl.file;
         label.label = fl.label;

@@ -3,16 +3,17 @@
 // Each node registers itself in its own file with TOPSPIN_REGISTER_NODE:
 //   eval/PredictionEvaluator  prediction_evaluator_node.cpp
 //   eval/CsvFlightSource      csv_flight_source_node.cpp
-// This file holds the plugin's one TOPSPIN_PLUGIN block and registers eval.FlightLabel, so
+// This file holds the plugin's one TOPSPIN_PLUGIN block and registers eval.FlightLabel (defined in
+// the messages library, topspin/msg/labels.h), so
 // recordings that contain it replay without the nodes being used, and the
 // `topspin calibrate-ball-model` command (calibrate_ball_model_command.cpp).
+#include <topspin/messages.h>
 #include <topspin/plugin.h>
 
 #include "calibrate_ball_model_command.h"
-#include "eval_messages.h"
 
 TOPSPIN_PLUGIN("eval", TOPSPIN_VERSION_STRING) {
-  registry.add_message<topspin::eval::FlightLabel>();
+  registry.add_message<topspin::msg::RecordedFlightLabel>();
   registry.add_command("calibrate-ball-model",
                        "Fit the ball model (k_D, k_M, table height, bounce) to a folder of recorded flights and write "
                        "a graph fragment (topspin calibrate-ball-model --help)",

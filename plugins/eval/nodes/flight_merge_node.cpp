@@ -15,10 +15,11 @@
 // period of n x the wanted one): a merged output never goes back in time. A packet whose stamp
 // would go back on its output (overlapping sessions) is dropped with a warning and counted
 // (summary `dropped_out_of_order`), as is a packet from a node not in `sessions`.
+#include <algorithm>
+
 #include <topspin/messages.h>
 #include <topspin/plugin.h>
 
-#include "sim_messages.h"
 
 namespace topspin::eval::nodes {
 namespace {
@@ -41,6 +42,15 @@ class FlightMergeNode final : public Node {
                    .doc("'node=session' entries: other publishing nodes of a session (its world when `sessions` "
                         "names the observation models)."))
         .param(ParamSpec::integer("id_stride", 1000000).range(1, 1000000000000).doc("Flight id offset between sessions."));
+    s.rule([](const Params& p) {
+      const auto& names = p.texts("sessions");
+      for (const auto& a : p.texts("session_aliases")) {
+        const auto eq = a.find('=');
+        if (eq == std::string::npos || std::find(names.begin(), names.end(), a.substr(eq + 1)) == names.end())
+          throw std::invalid_argument("parameter 'session_aliases': entries are 'node=session' with a session of "
+                                      "parameter 'sessions', not '" + a + "'");
+      }
+    });
     return s;
   }
 
@@ -48,10 +58,7 @@ class FlightMergeNode final : public Node {
     const auto& names = ctx.params().texts("sessions");
     for (std::size_t k = 0; k < names.size(); ++k) index_[names[k]] = static_cast<std::int64_t>(k);
     for (const auto& a : ctx.params().texts("session_aliases")) {
-      const auto eq = a.find('=');
-      if (eq == std::string::npos || !index_.count(a.substr(eq + 1)))
-        throw std::invalid_argument(ctx.name() + ": session_aliases entries are 'node=session' with a listed session, not '" +
-                                    a + "'");
+      const auto eq = a.find('=');  // 'node=session' with a listed session: a rule of the spec
       index_[a.substr(0, eq)] = index_.at(a.substr(eq + 1));
     }
     stride_ = ctx.params().integer("id_stride");
@@ -62,7 +69,7 @@ class FlightMergeNode final : public Node {
       forward<msg::BallState>(ctx, p, from, "truth", last_truth_);
     });
     ctx.on_packet_from("flight_labels", [this, &ctx](const Packet& p, const std::string& from) {
-      forward<sim::FlightLabel>(ctx, p, from, "flight_labels", last_label_);
+      forward<msg::SimFlightLabel>(ctx, p, from, "flight_labels", last_label_);
     });
   }
 

@@ -5,8 +5,9 @@
 // lines of the physics and bounce groups of the estimation nodes, to standard output and an
 // optional file, ready to be pasted into a graph (docs/estimation.md, "Calibration").
 //   consumes  truth         : topspin.BallState  states with spin (sim/BallWorld.truth); a
-//                             "before:<contact>" note ends a free-flight piece, "after:<contact>"
-//                             starts the next (sim_messages.h); a gap > max_gap too
+//                             sample before a contact (or the ball's end) ends a free-flight
+//                             piece, the one after it starts the next (topspin/msg/ball.h); a
+//                             gap > max_gap too
 //             flight_labels : sim.FlightLabel    first table contact of each flight (velocity and
 //                             spin in and out), optional
 //             observations  : topspin.BallObservation  observed positions (table frame) of
@@ -38,8 +39,6 @@
 #include <topspin/messages.h>
 #include <topspin/plugin.h>
 
-#include "eval_messages.h"
-#include "sim_messages.h"
 #include "topspin/eval/ball_model_fit.h"
 #include "topspin/eval/model_calibration.h"
 
@@ -47,9 +46,9 @@ namespace topspin::eval::nodes {
 namespace {
 
 constexpr Input<msg::BallState> kTruth{"truth", "Truth ball states with spin.", true};
-constexpr Input<sim::FlightLabel> kLabels{"flight_labels", "Flight labels with the first table contact.", true};
+constexpr Input<msg::SimFlightLabel> kLabels{"flight_labels", "Flight labels with the first table contact.", true};
 constexpr Input<msg::BallObservation> kObservations{"observations", "Observed positions of recorded flights.", true};
-constexpr Input<FlightLabel> kSourceLabels{"source_labels", "File of each observed flight.", true};
+constexpr Input<msg::RecordedFlightLabel> kSourceLabels{"source_labels", "File of each observed flight.", true};
 
 Json stats_json(const BallModelScore& s) {
   return Json{{"scored", s.scored},
@@ -123,12 +122,13 @@ class ModelCalibratorNode final : public Node {
       const bool inside = (s.position.array() >= region_min_.array()).all() && (s.position.array() <= region_max_.array()).all();
       auto& pieces = tracks_[s.flight];
       const double t = stamp.to_seconds();
-      const bool after = s.note.rfind("after:", 0) == 0;
+      using Sample = msg::BallState::Sample;
+      const bool after = s.sample == Sample::kAfterContact;
       if (pieces.empty() || after || !inside || (!pieces.back().empty() && t - pieces.back().back().t > max_gap_) ||
           closed_[s.flight])
         pieces.emplace_back();
       if (!inside) return;
-      closed_[s.flight] = s.note.rfind("before:", 0) == 0 || s.note.rfind("end:", 0) == 0;
+      closed_[s.flight] = s.sample == Sample::kBeforeContact || s.sample == Sample::kEnd;
       if (!pieces.back().empty() && !(t > pieces.back().back().t)) return;
       pieces.back().push_back(FlightSample3{t, s.velocity, s.spin});
     });
@@ -144,8 +144,8 @@ class ModelCalibratorNode final : public Node {
     ctx.on(kObservations, [this](const msg::BallObservation& o, Time stamp) {
       observed_[o.flight].push_back(TrackSample{stamp.to_seconds(), o.position});
     });
-    ctx.on(kSourceLabels, [this](const FlightLabel& l, Time) { files_[l.flight] = l.file; });
-    ctx.on(kLabels, [this](const sim::FlightLabel& l, Time) {
+    ctx.on(kSourceLabels, [this](const msg::RecordedFlightLabel& l, Time) { files_[l.flight] = l.file; });
+    ctx.on(kLabels, [this](const msg::SimFlightLabel& l, Time) {
       if (!l.bounced) return;
       contacts_.push_back(Contact{l.bounce_velocity_in, l.bounce_velocity_out, l.bounce_spin_in, l.bounce_spin_out});
     });
@@ -215,7 +215,7 @@ class ModelCalibratorNode final : public Node {
     if (!file_.empty()) {
       std::ofstream out(file_, std::ios::trunc);
       out << text;
-      if (!out) throw std::runtime_error(ctx.name() + ": cannot write " + file_);
+      if (!out) throw std::runtime_error("cannot write " + file_);
     }
     if (print_) std::cout << text << std::flush;
   }

@@ -48,8 +48,6 @@
 #include <topspin/plugin.h>
 #include <topspin/domain_params/table_params.h>
 
-#include "eval_messages.h"
-#include "sim_messages.h"
 #include "topspin/domain/ball_flight_id.h"
 #include "topspin/eval/flight_truth.h"
 #include "topspin/eval/logo_evaluation.h"
@@ -62,10 +60,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr Input<sim::FlightLabel> kSimLabels{"flight_labels", "Simulator ground truth per flight (sim/BallWorld.labels).", true};
+constexpr Input<msg::SimFlightLabel> kSimLabels{"flight_labels", "Simulator ground truth per flight (sim/BallWorld.labels).", true};
 constexpr Input<msg::BallState> kTruth{"truth", "Simulator truth states (sim/BallWorld.truth).", true};
 constexpr Input<msg::BallObservation> kObservations{"observations", "Recorded flights: their samples are the truth.", true};
-constexpr Input<FlightLabel> kLabels{"labels", "Class labels of recorded flights (eval/CsvFlightSource.labels).", true};
+constexpr Input<msg::RecordedFlightLabel> kLabels{"labels", "Class labels of recorded flights (eval/CsvFlightSource.labels).", true};
 
 Json stat_json(const ErrorStats& e) {
   auto m = [](const Stat& s, double k) { return s.n() ? Json(k * s.mean()) : Json(nullptr); };
@@ -92,13 +90,12 @@ Json stat_json(const ErrorStats& e) {
 }
 
 // "key=value" pairs of a texts parameter, in order.
-std::vector<std::pair<std::string, std::string>> pairs_of(const std::vector<std::string>& items,
-                                                          const std::string& node, const char* param) {
+std::vector<std::pair<std::string, std::string>> pairs_of(const std::vector<std::string>& items, const char* param) {
   std::vector<std::pair<std::string, std::string>> out;
   for (const auto& s : items) {
     const auto eq = s.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == s.size())
-      throw std::invalid_argument(node + ": " + param + " entries are 'a=b', not '" + s + "'");
+      throw std::invalid_argument(std::string("parameter '") + param + "': entries are 'a=b', not '" + s + "'");
     out.emplace_back(s.substr(0, eq), s.substr(eq + 1));
   }
   return out;
@@ -172,35 +169,42 @@ class PredictionEvaluatorNode final : public Node {
                    .doc("'spin_source=logo_source' pairs: the logo method a spin source rests on (its per-crop figures "
                         "and time per crop go into the spin source's summary)."));
     domain_params::add_table_params(s);
+    s.rule([](const Params& p) {
+      (void)PredictionEvaluation(evaluation_options_from(p));  // what the evaluation refuses
+      const auto& names = p.texts("cutoff_names");
+      if (std::find(names.begin(), names.end(), p.text("main_cutoff")) == names.end())
+        throw std::invalid_argument("parameter 'main_cutoff' = '" + p.text("main_cutoff") +
+                                    "' is not one of parameter 'cutoff_names'");
+      for (const char* param : {"display_names", "spin_pairs", "logo_sources"}) (void)pairs_of(p.texts(param), param);
+    });
     return s;
   }
 
-  void configure(NodeContext& ctx) override {
-    const Params& p = ctx.params();
+  // The evaluation's options for validated parameters (the cutoffs of the same length: a rule).
+  static EvaluationOptions evaluation_options_from(const Params& p) {
     const auto& names = p.texts("cutoff_names");
     const auto& xs = p.reals("cutoff_x");
     if (names.size() != xs.size())
-      throw std::invalid_argument(ctx.name() + ": cutoff_names and cutoff_x must have the same length");
+      throw std::invalid_argument("parameters 'cutoff_names' and 'cutoff_x' must have the same length");
     EvaluationOptions eo;
     eo.cutoffs.clear();
     for (std::size_t i = 0; i < names.size(); ++i) eo.cutoffs.push_back({names[i], xs[i]});
     eo.spin_at = p.text("spin_at");
     eo.spin_error_at = p.text("spin_error_at");
     eo.min_spin_confidence = p.real("min_spin_confidence");
-    try {
-      eval_.emplace(eo);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(ctx.name() + ": " + e.what());
-    }
+    return eo;
+  }
+
+  void configure(NodeContext& ctx) override {
+    const Params& p = ctx.params();
+    eval_.emplace(evaluation_options_from(p));  // valid: a rule of the spec
     report_.main_cutoff = p.text("main_cutoff");
-    if (std::find(names.begin(), names.end(), report_.main_cutoff) == names.end())
-      throw std::invalid_argument(ctx.name() + ": main_cutoff '" + report_.main_cutoff + "' is not a cutoff name");
     plane_x_ = p.real("plane_x");
     report_.plane_x = plane_x_;
     report_.title = p.text("title");
     report_.preamble = p.text("preamble");
-    for (const auto& [k, v] : pairs_of(p.texts("display_names"), ctx.name(), "display_names")) report_.display_names[k] = v;
-    for (const auto& [with, without] : pairs_of(p.texts("spin_pairs"), ctx.name(), "spin_pairs"))
+    for (const auto& [k, v] : pairs_of(p.texts("display_names"), "display_names")) report_.display_names[k] = v;
+    for (const auto& [with, without] : pairs_of(p.texts("spin_pairs"), "spin_pairs"))
       report_.spin_pairs.emplace_back(with, without);
     eval_->set_source_order(p.texts("source_order"));
     report_.goal_sources = p.texts("goal_sources");
@@ -215,7 +219,7 @@ class PredictionEvaluatorNode final : public Node {
     print_ = p.boolean("print_table");
     true_spin_reference_ = p.boolean("true_spin_reference");
     if (!report_.display_names.count(kTrueSpin)) report_.display_names[kTrueSpin] = "true spin (reference)";
-    for (const auto& [spin, logo] : pairs_of(p.texts("logo_sources"), ctx.name(), "logo_sources")) logo_of_[spin] = logo;
+    for (const auto& [spin, logo] : pairs_of(p.texts("logo_sources"), "logo_sources")) logo_of_[spin] = logo;
     ctx.on_packet_from("logo", [this](const Packet& pk, const std::string& from) {
       const auto& m = pk.get<msg::LogoObservation>();
       LogoRecord r;
@@ -265,10 +269,10 @@ class PredictionEvaluatorNode final : public Node {
       const auto& s = pk.get<Scalar>();
       eval_->add_timing(s.label.empty() ? source_name(from, "timing") : s.label, s.value);
     });
-    ctx.on(kSimLabels, [this](const sim::FlightLabel& l, Time) {
+    ctx.on(kSimLabels, [this](const msg::SimFlightLabel& l, Time) {
       if (l.flight >= 0) sim_labels_[l.flight] = l;
     });
-    ctx.on(kLabels, [this](const FlightLabel& l, Time) {
+    ctx.on(kLabels, [this](const msg::RecordedFlightLabel& l, Time) {
       if (l.flight >= 0) labels_[l.flight] = l;
     });
     ctx.on(kTruth, [this, &ctx](const msg::BallState& s, Time stamp) {
@@ -315,19 +319,19 @@ class PredictionEvaluatorNode final : public Node {
     if (!spin_benefit_csv_.empty()) {
       std::ostringstream s;
       write_spin_benefit_csv(s, benefit);
-      write_file(ctx, spin_benefit_csv_, s.str());
+      write_file(spin_benefit_csv_, s.str());
     }
     const std::string md = format_markdown(res, report_) + format_logo_markdown(logo_eval_.stats(), res.timing, report_);
-    if (!table_file_.empty()) write_file(ctx, table_file_, md);
+    if (!table_file_.empty()) write_file(table_file_, md);
     if (!flights_csv_.empty()) {
       std::ostringstream s;
       write_flight_rows_csv(s, res);
-      write_file(ctx, flights_csv_, s.str());
+      write_file(flights_csv_, s.str());
     }
     if (!spin_csv_.empty()) {
       std::ostringstream s;
       write_spin_rows_csv(s, res);
-      write_file(ctx, spin_csv_, s.str());
+      write_file(spin_csv_, s.str());
     }
     if (print_) std::cout << md << std::flush;
   }
@@ -345,14 +349,14 @@ class PredictionEvaluatorNode final : public Node {
     track.push_back(TrackSample{t, p});
   }
 
-  void write_file(NodeContext& ctx, const std::string& path, const std::string& text) {
+  static void write_file(const std::string& path, const std::string& text) {
     std::error_code ec;
     const fs::path parent = fs::path(path).parent_path();
     if (!parent.empty()) fs::create_directories(parent, ec);
     std::ofstream f(path, std::ios::binary | std::ios::trunc);
     f << text;
     f.close();
-    if (!f) throw std::runtime_error(ctx.name() + ": cannot write " + path);
+    if (!f) throw std::runtime_error("cannot write " + path);
   }
 
   void build_truth(NodeContext& ctx) {
@@ -364,8 +368,8 @@ class PredictionEvaluatorNode final : public Node {
     const auto& cutoffs = eval_->options().cutoffs;
     for (const std::int64_t id : ids) {
       FlightTruth& t = eval_->truth(id);
-      const sim::FlightLabel* sl = sim_labels_.count(id) ? &sim_labels_.at(id) : nullptr;
-      const FlightLabel* el = labels_.count(id) ? &labels_.at(id) : nullptr;
+      const msg::SimFlightLabel* sl = sim_labels_.count(id) ? &sim_labels_.at(id) : nullptr;
+      const msg::RecordedFlightLabel* el = labels_.count(id) ? &labels_.at(id) : nullptr;
       const std::vector<TrackSample>* tt = truth_tracks_.count(id) ? &truth_tracks_.at(id) : nullptr;
       const std::vector<TrackSample>* ot = obs_tracks_.count(id) ? &obs_tracks_.at(id) : nullptr;
       if (sl) {
@@ -514,8 +518,8 @@ class PredictionEvaluatorNode final : public Node {
   std::string truth_from_, table_file_, flights_csv_, spin_csv_, spin_benefit_csv_;
   double plane_x_ = 0.1;
   bool print_ = true, warned_plane_ = false;
-  std::map<std::int64_t, sim::FlightLabel> sim_labels_;
-  std::map<std::int64_t, FlightLabel> labels_;
+  std::map<std::int64_t, msg::SimFlightLabel> sim_labels_;
+  std::map<std::int64_t, msg::RecordedFlightLabel> labels_;
   std::map<std::int64_t, std::vector<TrackSample>> truth_tracks_, obs_tracks_;
   std::vector<std::pair<std::string, PredictionRecord>> unassigned_;
   std::vector<std::pair<std::string, SpinRecord>> unassigned_spins_;

@@ -53,7 +53,8 @@ class OneStepWorldNode final : public Node {
                    .doc("Refuse strokes faster than this (the robot layer's refusal); 0: never."))
         .param(ParamSpec::real("hit_window", 0.02).unit("s").positive().doc("Largest hitting-time error that still hits."))
         .param(ParamSpec::choice("table_bounce", "elastic", {"elastic", "eq38"})
-                   .doc("Incoming ball's table bounce: the paper's elastic model or eq. 3.8."));
+                   .doc("Incoming ball's table bounce: the paper's elastic model or eq. 3.8."))
+        .rule([](const Params& p) { (void)goals_from_param(p.reals("goals")); });
   }
 
   void configure(NodeContext& ctx) override {
@@ -63,7 +64,7 @@ class OneStepWorldNode final : public Node {
     predictions_ = static_cast<int>(p.integer("predictions"));
     lead_ = p.real("prediction_lead");
     early_noise_ = p.real("early_position_noise");
-    goals_ = goals_from_param(p.reals("goals"), ctx.name());
+    goals_ = goals_from_param(p.reals("goals"));  // valid: a rule of the spec
     outcome_delay_ = Duration::seconds(p.real("outcome_delay"));
     refuse_above_ = p.real("refuse_speed_above");
     hit_window_ = p.real("hit_window");
@@ -162,6 +163,13 @@ class OneStepWorldNode final : public Node {
           o.error_to_target = (goal - o.landing_point).norm();
           if (o.returned) ++returns_;
           errors_.push_back(o.error_to_target);
+          o.landed = true;
+          // The one-step simulation tells whether the ball cleared the net (not cleared: kNet,
+          // whether it touched the net or fell short) and where it landed (beyond it but off the
+          // opponent's half: kOut).
+          o.result = o.returned ? msg::StrokeOutcome::Result::kReturned
+                     : r.over_net ? msg::StrokeOutcome::Result::kOut
+                                  : msg::StrokeOutcome::Result::kNet;
           o.note = r.note;
         } else {
           o.note = "missed: " + r.note;
@@ -192,8 +200,8 @@ class OneStepWorldNode final : public Node {
   std::vector<std::int64_t> refused_balls_;
 };
 
-}  // namespace
+TOPSPIN_REGISTER_NODE(OneStepWorldNode);
 
-void register_one_step_world(PluginRegistry& registry) { registry.add_node<OneStepWorldNode>(); }
+}  // namespace
 
 }  // namespace topspin::policy

@@ -97,20 +97,16 @@ inline StrokeResult result_from_outcome(const msg::StrokeOutcome& o) {
 // A hit that never touched the table (the referee's "out": long or wide) has no landing point;
 // its landing on the extended table plane (the one-step simulation's definition, docs/learning.md)
 // is extrapolated from the ball's position at the hit and its velocity after it (the
-// "velocity_after" of the outcome's note) on a drag-free parabola to one ball radius above the
+// outcome's velocity_after) on a drag-free parabola to one ball radius above the
 // table, and the height halfway from the same parabola. Drag would shorten the flight by some
 // centimetres over 2-3 m: the outcome stays on the right side (long stays long), which is what the
 // critic needs, instead of the failure pseudo-outcome "the ball stayed at the robot", which tells
-// it the opposite for a ball hit too long. Nothing when the note holds no velocity.
+// it the opposite for a ball hit too long. Nothing when the outcome carries no velocity_after.
 inline std::optional<StrokeResult> extrapolated_out(const msg::StrokeOutcome& o, double ball_radius = 0.02,
                                                     double gravity = 9.81) {
   if (!o.hit || o.returned || o.landing_point.squaredNorm() > 0) return std::nullopt;
-  Json note = Json::parse(o.note, nullptr, false);
-  if (note.is_discarded() || !note.is_object() || !note.contains("velocity_after")) return std::nullopt;
-  const Json& va = note["velocity_after"];
-  if (!va.is_array() || va.size() != 3 || !va[0].is_number() || !va[1].is_number() || !va[2].is_number())
-    return std::nullopt;
-  const Eigen::Vector3d v(va[0].get<double>(), va[1].get<double>(), va[2].get<double>());
+  if (!o.velocity_after) return std::nullopt;
+  const Eigen::Vector3d v = *o.velocity_after;
   const Eigen::Vector3d p = o.ball_state_at_hit.head<3>();
   if (!v.allFinite() || !p.allFinite() || v.x() <= 0) return std::nullopt;
   // z(t) = p_z + v_z t - g t^2 / 2 = r, the positive root.
@@ -129,16 +125,19 @@ inline std::optional<StrokeResult> extrapolated_out(const msg::StrokeOutcome& o,
   return r;
 }
 
-// Goal pairs from a flat parameter list [x0, y0, x1, y1, ...].
-inline std::vector<GoalVector> goals_from_param(const std::vector<double>& flat, const std::string& node) {
+// Goal pairs from the flat parameter list `goals` [x0, y0, x1, y1, ...], each on the opponent's
+// half; the nodes that read one check it as a rule of their spec (add_goals_rule).
+inline std::vector<GoalVector> goals_from_param(const std::vector<double>& flat) {
   if (flat.empty() || flat.size() % 2 != 0)
-    throw std::invalid_argument(node + ": goals must hold pairs x, y (got " + std::to_string(flat.size()) + " numbers)");
+    throw std::invalid_argument("parameter 'goals' must hold pairs x, y (got " + std::to_string(flat.size()) +
+                                " numbers)");
   std::vector<GoalVector> g;
   for (std::size_t i = 0; i < flat.size(); i += 2) {
     const GoalVector v(flat[i], flat[i + 1]);
     if (!(v.x() > 1.37 && v.x() <= 2.74 && std::abs(v.y()) <= 0.7625))
-      throw std::invalid_argument(node + ": goal (" + std::to_string(v.x()) + ", " + std::to_string(v.y()) +
-                                  ") is not on the opponent's half");
+      throw std::invalid_argument("parameter 'goals': (" + format_param_value(v.x()) + ", " +
+                                  format_param_value(v.y()) + ") is not on the opponent's half (x in (1.37, 2.74], "
+                                  "|y| <= 0.7625)");
     g.push_back(v);
   }
   return g;

@@ -1,7 +1,7 @@
 // robot/MotionExperiment — the robot-control experiments of dissertation ch. 4.5 (Tables 4.8,
 // 4.9, Fig. 4.9) as a node: it plays stroke targets to a robot chain (robot/MotionPlanner +
 // robot/KukaRsi, or robot/KukaEki, with robot/KukaSimulator) and measures what the simulated robot
-// does, trial after trial. graphs/ch45_*.yaml use it; topspin-ch45 runs them and prints the tables.
+// does, trial after trial. graphs/ch45_*.yaml use it; topspin-motion-experiments runs them and prints the tables.
 //
 //   consumes  robot_state : topspin.RobotState   the robot (robot/KukaSimulator.state: the actual
 //                                                 racket pose and velocity, table frame)
@@ -177,6 +177,7 @@ class MotionExperimentNode final : public Node {
     t.flight = trial_ + 1;
     // The hitting time is a lead shorter than any motion: "as fast as possible" - the planner
     // tracks these targets late instead of aiming at a point it can reach by then.
+    t.as_fast_as_possible = true;
     t.note = "ch45 trial, as fast as possible";
     ctx.publish(kTargets, ctx.now(), std::move(t));
   }

@@ -1,5 +1,5 @@
 // robot/MotionPlanner — stroke targets in, a joint setpoint every controller cycle out
-// (dissertation 4.5; issue 5 item 4). Wraps topspin::robot::MotionPlanner (motion_planner.h):
+// (dissertation 4.5). Wraps topspin::robot::MotionPlanner (motion_planner.h):
 // the phases to_ready -> ready -> stroke -> return -> ready, the online trajectory generator in
 // joint or Cartesian space (one parameter, `space`), and the collision check of every trajectory
 // (arm and racket against table, net and floor) before it replaces the running one.
@@ -144,16 +144,23 @@ class MotionPlannerNode final : public Node {
         .param(ParamSpec::real("angular_velocity", c.angular_velocity).unit("rad/s").range(0.1, 50).doc("Cartesian generation: rotation-vector rate limit."))
         .param(ParamSpec::real("angular_acceleration", c.angular_acceleration).unit("rad/s^2").range(0.1, 500).doc("Cartesian generation: its acceleration limit."))
         .param(ParamSpec::real("angular_jerk", c.angular_jerk).unit("rad/s^3").range(1, 50000).doc("Cartesian generation: its jerk limit."));
-    add_robot_model_params(s);
+    domain_params::add_robot_model_params(s);
     s.doc(
         "Wraps the motion-planning core (plugins/robot/lib/include/topspin/robot/motion_planner.h). Stamps of the "
         "setpoints are the times they are for; see docs/robot.md.");
+    s.rule([](const Params& p) {
+      const double window = p.real("correction_window_deg");
+      if (window > 0 && window <= p.real("window_margin_deg"))
+        throw std::invalid_argument("parameter 'correction_window_deg' must exceed 'window_margin_deg'");
+      const std::size_t n = p.reals("start_joints").size();
+      if (n != 0 && n != 6) throw std::invalid_argument("parameter 'start_joints' needs 6 values (or none)");
+    });
     return s;
   }
 
   void configure(NodeContext& ctx) override {
     const Params& p = ctx.params();
-    model_ = std::make_unique<domain::RobotModel>(robot_model_from_params(p));
+    model_ = std::make_unique<domain::RobotModel>(domain_params::robot_model_from_params(p));
     MotionPlannerOptions o = default_motion_planner_options(*model_);
     o.cycle_time = p.real("cycle");
     o.space = p.text("space") == "cartesian" ? GenerationSpace::kCartesian : GenerationSpace::kJoint;
@@ -174,8 +181,6 @@ class MotionPlannerNode final : public Node {
     o.window_margin = p.real("window_margin_deg") * M_PI / 180.0;
     if (p.real("correction_window_deg") > 0) {
       o.correction_window = domain::JointVector::Constant(p.real("correction_window_deg") * M_PI / 180.0);
-      if (p.real("correction_window_deg") <= p.real("window_margin_deg"))
-        throw std::invalid_argument("parameter 'correction_window_deg' must exceed 'window_margin_deg'");
     }
     o.collision.margin = p.real("collision_margin");
     o.collision.floor_z = p.real("floor_z");
@@ -211,7 +216,6 @@ class MotionPlannerNode final : public Node {
     block_dwell_ = p.real("block_dwell");
     space_ = p.text("space");
     const std::vector<double>& sj = p.reals("start_joints");
-    if (!sj.empty() && sj.size() != 6) throw std::invalid_argument("parameter 'start_joints' needs 6 values (or none)");
     start_q_ = sj.empty() ? o.ready_q : joints6(sj);
     use_state_ = ctx.connected(kRobotState.name);
     publish_racket_ = ctx.connected(kRacket.name);
@@ -305,8 +309,8 @@ class MotionPlannerNode final : public Node {
     target.orientation = tool_rotation_from_message(t.orientation);
     target.velocity = t.velocity;
     // A source that wants the target reached as fast as possible whatever its hitting time says
-    // (robot/MotionExperiment) marks it in the note: tracked late, never aimed short of it.
-    target.tracking_late = t.note.find("as fast as possible") != std::string::npos;
+    // (robot/MotionExperiment) marks it: tracked late, never aimed short of it.
+    target.tracking_late = t.as_fast_as_possible;
     const bool new_flight = t.flight != current_flight_ || t.flight < 0;
     robot::StrokeDecision d = planner_->set_stroke_target(target);
     // A low ball: the racket or the forearm would come too close to the table at the hitting

@@ -1,5 +1,4 @@
-// sim/BallWorld — the simulated table tennis world as a source node (issue 3 item 2, issue 6
-// item 4): a launcher puts balls into play, the truth physics flies them (plugins/sim/lib:
+// sim/BallWorld — the simulated table tennis world as a source node: a launcher puts balls into play, the truth physics flies them (plugins/sim/lib:
 // truth_physics.h, scene.h, contact.h), the robot's racket (from outside) hits them with the
 // rubber model (racket.h), a human opponent plays the returns back (human_opponent.h), and the
 // referee (referee.h) scores every robot stroke.
@@ -8,15 +7,18 @@
 //             racket      : topspin.RacketPose   optional: the racket directly (one of the two)
 //   produces  truth       : topspin.BallState    true ball state, every 1/truth_rate while a ball
 //                                                 is in play (+ exact samples at launches, contacts
-//                                                 and the ball's death: see sim_messages.h);
+//                                                 and the ball's death, marked in its `sample` and
+//                                                 `event` fields: topspin/msg/ball.h);
 //                                                 its orientation turns with the spin (the logo
 //                                                 the spin camera sees; orientation_track.h)
-//             events      : topspin.Event        world_config, launch, bounce_*, net_*, racket_hit,
+//             config      : topspin.WorldConfig  once at the start: physics, table, racket, goals
+//             events      : topspin.WorldEvent   launch, bounce_*, net_*, racket_hit,
 //                                                 opponent_miss, floor, left_scene, ball_at_rest,
-//                                                 timeout; detail = JSON
-//             outcomes    : topspin.StrokeOutcome one per robot stroke (the referee's verdict)
-//             labels      : sim.FlightLabel      one per flight: launcher label, start state, first
-//                                                 bounce, hitting-plane crossing (evaluators)
+//                                                 timeout
+//             outcomes    : topspin.StrokeOutcome one per robot stroke (the referee's verdict, its
+//                                                 result, velocity after the hit, reward, rally)
+//             labels      : sim.FlightLabel      one per flight: launcher label, spin class, start
+//                                                 state, first bounce, hitting-plane crossing
 //   params    source (ball_machine | human | dataset) and its machine_* / human / dataset_*
 //             parameters; the physics (world_params.h); hitting_plane_x; goals, reward_alpha;
 //             balls / strokes (stop condition); truth_rate; racket_horizon, racket_timeout
@@ -53,10 +55,10 @@
 #include <vector>
 
 #include <topspin/messages.h>
+#include <topspin/domain_params/table_params.h>
 #include <topspin/plugin.h>
 
 #include "ball_world_node.h"
-#include "sim_messages.h"
 #include "topspin/sim/ball_machine.h"
 #include "topspin/sim/dataset_launcher.h"
 #include "topspin/sim/human_opponent.h"
@@ -73,12 +75,43 @@ namespace {
 constexpr Input<msg::RobotState> kRobotState{"robot_state", "Robot state; its `racket` field (table frame) is used.", true};
 constexpr Input<msg::RacketPose> kRacket{"racket", "Racket pose and velocity in the table frame.", true};
 constexpr Output<msg::BallState> kTruth{"truth", "True ball state while a ball is in play."};
-constexpr Output<Event> kEvents{"events", "World events; detail is JSON."};
+constexpr Output<msg::WorldConfig> kConfig{"config", "The world's physics, table, racket and goals, once at the start."};
+constexpr Output<msg::WorldEvent> kEvents{"events", "World events: launches, contacts, the ball's death."};
 constexpr Output<msg::StrokeOutcome> kOutcomes{"outcomes", "The referee's verdict on each robot stroke."};
-constexpr Output<FlightLabel> kLabels{"labels", "Ground truth of each flight, when it ends."};
+constexpr Output<msg::SimFlightLabel> kLabels{"labels", "Ground truth of each flight, when it ends."};
 
-Json vec_json(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
-Json vec_json(const Eigen::Vector2d& v) { return Json::array({v.x(), v.y()}); }
+using Sample = msg::BallState::Sample;
+
+// Where a published truth state lies in the ball's life (topspin.BallState's sample and event).
+struct TruthMark {
+  Sample sample = Sample::kGrid;
+  std::string event;
+  bool marked() const { return sample != Sample::kGrid; }
+};
+
+msg::WorldConfig::Material material_message(const ContactMaterial& m) {
+  msg::WorldConfig::Material out;
+  out.restitution = m.restitution;
+  out.restitution_slope = m.restitution_slope;
+  out.min_restitution = m.min_restitution;
+  out.friction = m.friction;
+  out.tangential_restitution = m.tangential_restitution;
+  return out;
+}
+
+msg::StrokeOutcome::Result result_message(StrokeResult r) {
+  using R = msg::StrokeOutcome::Result;
+  switch (r) {
+    case StrokeResult::kReturned: return R::kReturned;
+    case StrokeResult::kMissed: return R::kMissed;
+    case StrokeResult::kOwnHalf: return R::kOwnHalf;
+    case StrokeResult::kOut: return R::kOut;
+    case StrokeResult::kNet: return R::kNet;
+    case StrokeResult::kVolley: return R::kVolley;
+    case StrokeResult::kDoubleHit: return R::kDoubleHit;
+  }
+  return R::kMissed;
+}
 
 std::vector<std::string> machine_setting_names() {
   std::vector<std::string> out;
@@ -88,13 +121,89 @@ std::vector<std::string> machine_setting_names() {
 
 }  // namespace
 
+namespace {
+
+// The ball machine's and the human opponent's options as configure builds them (seed and ball
+// count aside); validation builds them too, so an option the launcher refuses (a target it cannot
+// aim at, a spin range upside down) is a validation error.
+BallMachineOptions machine_options_from_params(const Params& p, const WorldOptions& w) {
+  BallMachineOptions m;
+  m.setting = *parse_machine_setting(p.text("machine_setting"));
+  read_params<BallMachineParams>(p, m, "machine_");
+  m.start_time = p.real("first_ball_time");
+  m.physics = w.physics;
+  m.scene = w.scene;
+  return m;
+}
+HumanOpponentOptions human_options_from_params(const Params& p, const WorldOptions& w) {
+  HumanOpponentOptions h;
+  read_params<HumanOpponentParams>(p, h);
+  h.physics = w.physics;
+  h.scene = w.scene;
+  return h;
+}
+
+// The referee's goals: the flat list as points (an odd length is refused), or the defaults.
+std::vector<Eigen::Vector2d> referee_goals_from_params(const Params& p) {
+  std::vector<Eigen::Vector2d> goals = points_param(p.reals("goals"), "parameter 'goals'");
+  if (goals.empty()) {
+    if (p.text("source") == "human") return drill_goals(*parse_drill(p.text("drill")));
+    return {Eigen::Vector2d(2.4, 0.0)};
+  }
+  return goals;
+}
+
+// Rules over several parameters and the connections, checked by validation.
+void add_ball_world_rules(NodeSpec& spec) {
+  spec.rule([](const Params& p) {
+    const double rate = p.real("truth_rate"), step = p.real("step");
+    const double steps_per_sample = 1.0 / (rate * step);
+    if (!(std::abs(steps_per_sample - std::round(steps_per_sample)) < 1e-6 * steps_per_sample &&
+          std::round(steps_per_sample) >= 1)) {
+      throw std::invalid_argument("parameter 'truth_rate' = " + format_param_value(rate) +
+                                  " Hz: its period must be a whole number of world steps (parameter 'step' = " +
+                                  format_param_value(step) + " s)");
+    }
+  });
+  spec.rule([](const Params& p) {
+    const domain::TableGeometry table = domain_params::table_from_params(p);
+    for (const auto& g : referee_goals_from_params(p)) {
+      if (!table.on_opponent_half(g.x(), g.y())) {
+        throw std::invalid_argument("parameter 'goals': (" + format_param_value(g.x()) + ", " +
+                                    format_param_value(g.y()) + ") is not on the opponent's half (x in (" +
+                                    format_param_value(table.net_x) + ", " + format_param_value(table.length) +
+                                    "], |y| <= " + format_param_value(table.width / 2) + ")");
+      }
+    }
+  });
+  spec.rule([](const Params& p) {
+    const WorldOptions w = world_options_from_params(p);
+    const std::string source = p.text("source");
+    try {
+      if (source == "ball_machine") (void)std::make_unique<BallMachine>(machine_options_from_params(p, w));
+      if (source == "human") (void)std::make_unique<HumanOpponent>(human_options_from_params(p, w));
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("source " + source + ": " + e.what());
+    }
+    if (source == "dataset" && p.text("dataset_file").empty())
+      throw std::invalid_argument("source dataset needs parameter 'dataset_file'");
+    for (double id : p.reals("dataset_ids"))
+      if (id != std::floor(id) || id > 9.0e15)
+        throw std::invalid_argument("parameter 'dataset_ids': " + format_param_value(id) + " is not an integer id");
+  });
+  spec.rule([](const RuleContext& c) {
+    if (c.connected(kRobotState.name) && c.connected(kRacket.name))
+      throw std::invalid_argument("connect either robot_state or racket, not both (they would be two robots)");
+  });
+}
+
+}  // namespace
+
 NodeSpec ball_world_spec() {
-  const BallMachineOptions m;
-  const HumanOpponentOptions h;
   NodeSpec spec("sim/BallWorld",
                 "The simulated ball world as a source: launcher, truth physics, racket contact, human opponent, "
                 "referee.");
-  spec.input(kRobotState).input(kRacket).output(kTruth).output(kEvents).output(kOutcomes).output(kLabels);
+  spec.input(kRobotState).input(kRacket).output(kTruth).output(kConfig).output(kEvents).output(kOutcomes).output(kLabels);
   // What feeds the world, and when the run ends.
   spec.param(ParamSpec::choice("source", "ball_machine", {"ball_machine", "human", "dataset"})
                  .doc("The launcher: a TTMatic-404-like ball machine (Table 4.4 settings), a human opponent playing a "
@@ -127,92 +236,9 @@ NodeSpec ball_world_spec() {
   // Ball machine.
   spec.param(ParamSpec::choice("machine_setting", "topspin_medium", machine_setting_names())
                  .doc("Spin setting of the ball machine (Table 4.4; spins of Table 4.5)."));
-  spec.param(ParamSpec::choice("machine_placement", "fixed", {"fixed", "oscillating"})
-                 .doc("Fixed head, or a head that sweeps the landing point across the table."));
-  spec.param(ParamSpec::reals("machine_target", {m.target.x(), m.target.y()})
-                 .size(2)
-                 .unit("m")
-                 .range(-1, 3)
-                 .doc("Where the nominal ball lands on the robot's half (x < net)."));
-  spec.param(ParamSpec::reals("machine_head_position", {m.head_position.x(), m.head_position.y(), m.head_position.z()})
-                 .size(3)
-                 .unit("m")
-                 .range(-2, 6)
-                 .doc("Ball exit point of the machine's head."));
-  spec.param(ParamSpec::real("machine_period", m.period).unit("s").positive().max(600).doc("Interval between balls."));
-  spec.param(ParamSpec::real("machine_speed", 0.0)
-                 .unit("m/s")
-                 .range(0, 30)
-                 .doc("Nominal ball speed; 0 = the setting's speed (rising with the spin, like the TTMatic 404)."));
-  spec.param(ParamSpec::real("machine_oscillation_half_width", m.oscillation_half_width)
-                 .unit("m")
-                 .range(0, 1)
-                 .doc("Oscillating head: the landing point sweeps target.y +- this."));
-  spec.param(ParamSpec::real("machine_oscillation_period", m.oscillation_period)
-                 .unit("s")
-                 .positive()
-                 .max(600)
-                 .doc("Oscillating head: duration of one left-right-left sweep."));
-  spec.param(ParamSpec::real("machine_speed_sigma", m.speed_sigma).range(0, 0.5).doc("Per-ball speed scatter (relative, 1 sigma)."));
-  spec.param(ParamSpec::real("machine_spin_sigma", m.spin_sigma).range(0, 0.5).doc("Per-ball spin magnitude scatter (relative)."));
-  spec.param(ParamSpec::real("machine_spin_axis_sigma", m.spin_axis_sigma).unit("rad").range(0, 1).doc("Tilt of the spin axis."));
-  spec.param(ParamSpec::real("machine_direction_sigma", m.direction_sigma)
-                 .unit("rad")
-                 .range(0, 0.2)
-                 .doc("Scatter of the launch elevation and yaw."));
-  spec.param(ParamSpec::real("machine_position_sigma", m.position_sigma)
-                 .unit("m")
-                 .range(0, 0.05)
-                 .doc("Scatter of the exit point, per axis."));
+  add_params<BallMachineParams>(spec, BallMachineOptions{}, "machine_");
   // Human opponent.
-  spec.param(ParamSpec::choice("drill", "i_play", {"serve", "i_play", "v_play", "x_play"})
-                 .doc("Drill of Appendix C: serve only, or a rally along the middle (I), to alternating sides (V), or "
-                      "crossing (X)."));
-  spec.param(ParamSpec::real("topspin_probability", h.topspin_probability)
-                 .range(0, 1)
-                 .doc("Probability that a stroke or serve carries topspin (otherwise backspin): the spin mix."));
-  spec.param(ParamSpec::real("topspin_spin_min", h.topspin_min).unit("rad/s").range(0, 1000).doc("Topspin of rally strokes, uniform from ..."));
-  spec.param(ParamSpec::real("topspin_spin_max", h.topspin_max).unit("rad/s").range(0, 1000).doc("... to."));
-  spec.param(ParamSpec::real("backspin_spin_min", h.backspin_min).unit("rad/s").range(0, 1000).doc("Backspin of rally strokes, uniform from ..."));
-  spec.param(ParamSpec::real("backspin_spin_max", h.backspin_max).unit("rad/s").range(0, 1000).doc("... to."));
-  spec.param(ParamSpec::real("sidespin_sigma", h.sidespin_sigma).unit("rad/s").range(0, 300).doc("Sidespin scatter (1 sigma)."));
-  spec.param(ParamSpec::real("corkscrew_sigma", h.corkscrew_sigma).unit("rad/s").range(0, 300).doc("Spin scatter along the flight direction."));
-  spec.param(ParamSpec::real("topspin_speed", h.topspin_speed).unit("m/s").positive().max(30).doc("Intended speed of topspin strokes."));
-  spec.param(ParamSpec::real("backspin_speed", h.backspin_speed).unit("m/s").positive().max(30).doc("Intended speed of backspin strokes."));
-  spec.param(ParamSpec::real("stroke_speed_sigma", h.speed_sigma).unit("m/s").range(0, 5).doc("Scatter of the intended speed."));
-  spec.param(ParamSpec::real("depth", h.depth).unit("m").range(0.05, 1.3).doc("Intended landing depth x on the robot's half."));
-  spec.param(ParamSpec::real("depth_sigma", h.depth_sigma).unit("m").range(0, 0.5).doc("Scatter of the intended depth."));
-  spec.param(ParamSpec::real("lateral_sigma", h.lateral_sigma).unit("m").range(0, 0.5).doc("Scatter of the intended y."));
-  spec.param(ParamSpec::real("side_offset", h.side_offset).unit("m").range(0, 0.76).doc("|y| of the side placements of V- and X-play."));
-  spec.param(ParamSpec::real("execution_elevation_sigma", h.execution_elevation_sigma)
-                 .unit("rad")
-                 .range(0, 0.2)
-                 .doc("Execution error of the launch elevation (1 sigma)."));
-  spec.param(ParamSpec::real("execution_yaw_sigma", h.execution_yaw_sigma).unit("rad").range(0, 0.2).doc("Execution error of the yaw."));
-  spec.param(ParamSpec::real("execution_speed_sigma", h.execution_speed_sigma).range(0, 0.5).doc("Execution error of the speed (relative)."));
-  spec.param(ParamSpec::reals("serve_position", {h.serve_position.x(), h.serve_position.y(), h.serve_position.z()})
-                 .size(3)
-                 .unit("m")
-                 .range(-2, 6)
-                 .doc("Contact point of the serve (behind the opponent's end line)."));
-  spec.param(ParamSpec::real("serve_position_sigma", h.serve_position_sigma).unit("m").range(0, 0.2).doc("Its scatter per axis."));
-  spec.param(ParamSpec::reals("serve_target", {h.serve_target.x(), h.serve_target.y()})
-                 .size(2)
-                 .unit("m")
-                 .range(-1, 3)
-                 .doc("Intended landing point of the serve on the robot's half."));
-  spec.param(ParamSpec::real("serve_speed", h.serve_speed).unit("m/s").positive().max(30).doc("Serve speed."));
-  spec.param(ParamSpec::real("serve_spin_min", h.serve_spin_min).unit("rad/s").range(0, 1000).doc("Serve spin, uniform from ..."));
-  spec.param(ParamSpec::real("serve_spin_max", h.serve_spin_max).unit("rad/s").range(0, 1000).doc("... to."));
-  spec.param(ParamSpec::real("serve_pause", h.serve_pause).unit("s").range(0, 60).doc("Extra pause before a serve."));
-  spec.param(ParamSpec::real("success_probability", h.success_probability)
-                 .range(0, 1)
-                 .doc("Probability that the opponent makes a possible return at all."));
-  spec.param(ParamSpec::real("reach_half_width", h.reach_half_width)
-                 .unit("m")
-                 .positive()
-                 .max(5)
-                 .doc("Balls struck farther out than this |y| are not reached."));
+  add_params<HumanOpponentParams>(spec);
   // Recorded launch states.
   spec.param(ParamSpec::path("dataset_file", "")
                  .doc("source: dataset — rallies.json or serves.json of ../shared/data/deepmind-ball-states "
@@ -225,10 +251,7 @@ NodeSpec ball_world_spec() {
   spec.param(ParamSpec::reals("dataset_ids", {})
                  .min(0)
                  .doc("Subset: only records with these ids (integers); empty = all."));
-  spec.param(ParamSpec::boolean("dataset_shuffle", true).doc("Launch the usable states in a seeded random order."));
-  spec.param(ParamSpec::boolean("dataset_mirror_outgoing", false)
-                 .doc("Also use states flying away from the robot, turned by 180 degrees about the table centre."));
-  spec.param(ParamSpec::real("dataset_period", 1.5).unit("s").positive().max(600).doc("Interval between dataset launches."));
+  add_params<DatasetLauncherParams>(spec, DatasetLauncherOptions{}, "dataset_");
   // Referee.
   spec.param(ParamSpec::reals("goals", {})
                  .unit("m")
@@ -250,6 +273,7 @@ NodeSpec ball_world_spec() {
                  .doc("With a racket input: the world never lags the run's time by more than this, waiting for "
                       "racket states."));
   add_world_physics_params(spec);
+  add_ball_world_rules(spec);
   spec.doc(
       "The world's physics is not the estimators' model (drag depends on Re and spin, saturating Magnus lift, spin "
       "decay, sliding/rolling table contact, high-friction rubber). See docs/sim.md for the sources, the streams, the "
@@ -278,28 +302,9 @@ class BallWorld final : public Node {
     stop_delay_ = p.real("stop_delay");
     source_name_ = p.text("source");
 
-    truth_rate_ = p.real("truth_rate");
-    const double steps_per_sample = 1.0 / (truth_rate_ * options_.step);
-    if (!(std::abs(steps_per_sample - std::round(steps_per_sample)) < 1e-6 * steps_per_sample &&
-          std::round(steps_per_sample) >= 1)) {
-      throw std::invalid_argument("parameter 'truth_rate' = " + std::to_string(truth_rate_) +
-                                  " Hz: its period must be a whole number of world steps (step " +
-                                  std::to_string(options_.step) + " s)");
-    }
-
-    // Goals of the referee.
-    goals_ = points_param(p.reals("goals"), "parameter 'goals'");
-    if (goals_.empty()) {
-      if (source_name_ == "human") goals_ = drill_goals(*parse_drill(p.text("drill")));
-      else goals_ = {Eigen::Vector2d(2.4, 0.0)};
-    }
+    truth_rate_ = p.real("truth_rate");  // a whole number of steps per sample (a rule of the spec)
+    goals_ = referee_goals_from_params(p);  // on the opponent's half (a rule of the spec)
     const auto& table = options_.scene.table;
-    for (const auto& g : goals_) {
-      if (!table.on_opponent_half(g.x(), g.y())) {
-        throw std::invalid_argument("parameter 'goals': (" + std::to_string(g.x()) + ", " + std::to_string(g.y()) +
-                                    ") is not on the opponent's half (x in (1.37, 2.74], |y| <= 0.7625)");
-      }
-    }
     RefereeOptions ro;
     ro.goals = goals_;
     ro.height_weight = p.real("reward_alpha");
@@ -309,25 +314,55 @@ class BallWorld final : public Node {
     world_ = std::make_unique<World>(options_, make_source(ctx, p));
     counterfactual_scene_ = std::make_unique<Scene>(options_.physics, options_.scene);
 
-    racket_input_ = ctx.connected(kRobotState.name) || ctx.connected(kRacket.name);
-    if (ctx.connected(kRobotState.name) && ctx.connected(kRacket.name)) {
-      throw std::invalid_argument("connect either robot_state or racket, not both (they would be two robots)");
-    }
+    racket_input_ = ctx.connected(kRobotState.name) || ctx.connected(kRacket.name);  // not both: a rule
     ctx.on(kRobotState, [this, &ctx](const msg::RobotState& s, Time stamp) { on_racket(ctx, s.racket, stamp); });
     ctx.on(kRacket, [this, &ctx](const msg::RacketPose& r, Time stamp) { on_racket(ctx, r, stamp); });
     ctx.add_timer(Duration::seconds(p.real("update_period")), [this, &ctx] { tick(ctx); });
   }
 
   void start(NodeContext& ctx) override {
-    Json cfg;
-    cfg["params"] = ctx.params().to_json();
-    Json goals = Json::array();
-    for (const auto& g : goals_) goals.push_back(vec_json(g));
-    cfg["goals"] = goals;
-    cfg["hitting_plane_x"] = plane_x_;
-    cfg["source"] = source_name_;
-    cfg["drill"] = source_name_ == "human" ? Json(ctx.params().text("drill")) : Json(nullptr);
-    ctx.publish(kEvents, ctx.now(), Event{std::string(kWorldConfigEvent), cfg.dump()});
+    msg::WorldConfig c;
+    c.source = source_name_;
+    c.drill = source_name_ == "human" ? ctx.params().text("drill") : "";
+    c.goals = goals_;
+    c.hitting_plane_x = plane_x_;
+    c.step = options_.step;
+    const TruthPhysicsOptions& ph = options_.physics;
+    c.ball_mass = ph.ball.mass;
+    c.ball_radius = ph.ball.radius;
+    c.ball_inertia_factor = ph.ball.inertia_factor;
+    c.air_density = ph.air.density;
+    c.air_kinematic_viscosity = ph.air.kinematic_viscosity;
+    c.gravity = ph.air.gravity;
+    c.buoyancy = ph.air.buoyancy;
+    c.drag_model = ph.aero.drag_model == DragModel::kConstant ? msg::WorldConfig::DragModel::kConstant
+                                                               : msg::WorldConfig::DragModel::kSphereReynolds;
+    c.drag_coefficient = ph.aero.drag_coefficient;
+    c.drag_spin_slope = ph.aero.drag_spin_slope;
+    c.lift_model = ph.aero.lift_model == LiftModel::kLinear ? msg::WorldConfig::LiftModel::kLinear
+                                                             : msg::WorldConfig::LiftModel::kSaturating;
+    c.lift_a = ph.aero.lift_a;
+    c.lift_b = ph.aero.lift_b;
+    c.lift_linear_slope = ph.aero.lift_linear_slope;
+    c.spin_decay_coefficient = ph.aero.spin_decay_coefficient;
+    const SceneOptions& sc = options_.scene;
+    c.table_length = sc.table.length;
+    c.table_width = sc.table.width;
+    c.net_x = sc.table.net_x;
+    c.net_height = sc.table.net_height;
+    c.net_overhang = sc.table.net_overhang;
+    c.surface_height = sc.table.surface_height;
+    c.surface_z = sc.table.surface_z;
+    c.table_material = material_message(sc.table_material);
+    c.net_cord = material_message(sc.net_cord);
+    c.net_body = material_message(sc.net_body);
+    c.rest_normal_speed = sc.rest_normal_speed;
+    c.max_contacts_per_step = sc.max_contacts_per_step;
+    c.racket_radius = options_.racket_geometry.radius;
+    c.racket_thickness = options_.racket_geometry.thickness;
+    c.racket_red = material_message(options_.racket_materials.red);
+    c.racket_black = material_message(options_.racket_materials.black);
+    ctx.publish(kConfig, ctx.now(), std::move(c));
   }
 
   void stop(NodeContext& ctx) override {
@@ -369,11 +404,11 @@ class BallWorld final : public Node {
 
  private:
   struct OpenFlight {
-    FlightLabel label;
+    msg::SimFlightLabel label;
     bool open = false;
     bool first_sample_pending = false;
     bool bounced_robot_half = false;  // any bounce on the robot's half so far
-    std::string launch_note;
+    TruthMark launch_mark;
     std::optional<domain::BallState> last;
   };
 
@@ -382,60 +417,15 @@ class BallWorld final : public Node {
     const int balls = static_cast<int>(std::min<std::int64_t>(p.integer("balls"), 1 << 30));
     try {
       if (source_name_ == "ball_machine") {
-        BallMachineOptions m;
-        m.setting = *parse_machine_setting(p.text("machine_setting"));
-        m.placement = p.text("machine_placement") == "oscillating" ? MachinePlacement::kOscillating : MachinePlacement::kFixed;
-        m.target = vector2_param(p, "machine_target");
-        m.head_position = vector3_param(p, "machine_head_position");
-        m.start_time = p.real("first_ball_time");
-        m.period = p.real("machine_period");
+        BallMachineOptions m = machine_options_from_params(p, options_);
         m.max_balls = balls;
-        if (p.real("machine_speed") > 0) m.speed = p.real("machine_speed");
-        m.oscillation_half_width = p.real("machine_oscillation_half_width");
-        m.oscillation_period = p.real("machine_oscillation_period");
-        m.speed_sigma = p.real("machine_speed_sigma");
-        m.spin_sigma = p.real("machine_spin_sigma");
-        m.spin_axis_sigma = p.real("machine_spin_axis_sigma");
-        m.direction_sigma = p.real("machine_direction_sigma");
-        m.position_sigma = p.real("machine_position_sigma");
         m.seed = ctx.seed();
-        m.physics = options_.physics;
-        m.scene = options_.scene;
         return std::make_unique<BallMachine>(m);
       }
       if (source_name_ == "human") {
-        HumanOpponentOptions h;
-        h.drill = *parse_drill(p.text("drill"));
-        h.topspin_probability = p.real("topspin_probability");
-        h.topspin_min = p.real("topspin_spin_min");
-        h.topspin_max = p.real("topspin_spin_max");
-        h.backspin_min = p.real("backspin_spin_min");
-        h.backspin_max = p.real("backspin_spin_max");
-        h.sidespin_sigma = p.real("sidespin_sigma");
-        h.corkscrew_sigma = p.real("corkscrew_sigma");
-        h.topspin_speed = p.real("topspin_speed");
-        h.backspin_speed = p.real("backspin_speed");
-        h.speed_sigma = p.real("stroke_speed_sigma");
-        h.depth = p.real("depth");
-        h.depth_sigma = p.real("depth_sigma");
-        h.lateral_sigma = p.real("lateral_sigma");
-        h.side_offset = p.real("side_offset");
-        h.execution_elevation_sigma = p.real("execution_elevation_sigma");
-        h.execution_yaw_sigma = p.real("execution_yaw_sigma");
-        h.execution_speed_sigma = p.real("execution_speed_sigma");
-        h.serve_position = vector3_param(p, "serve_position");
-        h.serve_position_sigma = p.real("serve_position_sigma");
-        h.serve_target = vector2_param(p, "serve_target");
-        h.serve_speed = p.real("serve_speed");
-        h.serve_spin_min = p.real("serve_spin_min");
-        h.serve_spin_max = p.real("serve_spin_max");
-        h.serve_pause = p.real("serve_pause");
-        h.success_probability = p.real("success_probability");
-        h.reach_half_width = p.real("reach_half_width");
+        HumanOpponentOptions h = human_options_from_params(p, options_);
         h.max_serves = balls;
         h.seed = ctx.seed();
-        h.physics = options_.physics;
-        h.scene = options_.scene;
         return std::make_unique<HumanOpponent>(h);
       }
     } catch (const std::invalid_argument& e) {
@@ -443,7 +433,6 @@ class BallWorld final : public Node {
     }
     // Recorded states.
     const std::string file = p.text("dataset_file");
-    if (file.empty()) throw std::invalid_argument("source dataset needs parameter 'dataset_file'");
     std::vector<RecordedBallState> states = load_deepmind_ball_states(file);  // throws, naming the file
     if (states.empty()) throw std::invalid_argument(file + ": no ball-state records");
     const auto first = static_cast<std::size_t>(p.integer("dataset_first"));
@@ -458,12 +447,7 @@ class BallWorld final : public Node {
     const auto& ids = p.reals("dataset_ids");
     if (!ids.empty()) {
       std::set<std::int64_t> wanted;
-      for (double id : ids) {
-        if (id != std::floor(id) || id > 9.0e15) {
-          throw std::invalid_argument("parameter 'dataset_ids': " + std::to_string(id) + " is not an integer id");
-        }
-        wanted.insert(static_cast<std::int64_t>(id));
-      }
+      for (double id : ids) wanted.insert(static_cast<std::int64_t>(id));  // integers: a rule of the spec
       std::erase_if(subset, [&](const RecordedBallState& s) { return !wanted.count(s.id); });
       if (subset.empty()) throw std::invalid_argument(file + ": none of dataset_ids is in the selected records");
     }
@@ -473,11 +457,9 @@ class BallWorld final : public Node {
                        (kind == "auto" && std::filesystem::path(file).filename().string().find("serve") != std::string::npos);
     d.kind = serve ? LaunchKind::kServe : LaunchKind::kRallyStroke;
     d.label_prefix = serve ? "deepmind:serves" : "deepmind:rallies";
-    d.shuffle = p.boolean("dataset_shuffle");
+    read_params<DatasetLauncherParams>(p, d, "dataset_");
     d.seed = ctx.seed();
-    d.mirror_outgoing = p.boolean("dataset_mirror_outgoing");
     d.start_time = p.real("first_ball_time");
-    d.period = p.real("dataset_period");
     d.max_balls = balls;
     d.table = options_.scene.table;
     try {
@@ -588,25 +570,25 @@ class BallWorld final : public Node {
   void on_sample(NodeContext& ctx, const TruthSample& s) {
     const std::int64_t id = id_of(s.rally, s.flight);
     referee_->on_sample(s);
-    std::string note;
+    TruthMark mark;
     if (flight_.open && flight_.label.flight == id) {
       if (flight_.first_sample_pending) {
         flight_.first_sample_pending = false;
-        if (contact_samples_) note = flight_.launch_note;
+        if (contact_samples_) mark = flight_.launch_mark;
       }
       detect_plane(s.ball);
     }
-    if (end_id_ == id && !end_note_.empty()) {
-      if (contact_samples_) note = end_note_;
-      end_note_.clear();
+    if (end_id_ == id && end_mark_.marked()) {
+      if (contact_samples_) mark = end_mark_;
+      end_mark_ = TruthMark{};
       end_id_ = -1;
     }
     const long long k = std::llround(s.ball.t * truth_rate_);
     const bool on_grid = std::abs(s.ball.t - static_cast<double>(k) / truth_rate_) < 0.25 * options_.step;
-    if (on_grid || !note.empty()) publish_truth(ctx, s.ball, id, note);
+    if (on_grid || mark.marked()) publish_truth(ctx, s.ball, id, mark);
   }
 
-  void publish_truth(NodeContext& ctx, const domain::BallState& b, std::int64_t id, std::string note) {
+  void publish_truth(NodeContext& ctx, const domain::BallState& b, std::int64_t id, const TruthMark& mark) {
     if (!b.is_finite()) return;  // the world never produces one; never let one out
     msg::BallState m;
     m.valid = true;
@@ -615,7 +597,16 @@ class BallWorld final : public Node {
     m.spin = b.spin;
     m.flight = id;
     m.orientation = orientation_->advance(b.t, b.spin);
-    m.note = std::move(note);
+    m.sample = mark.sample;
+    m.event = mark.event;
+    // For people; consumers read sample and event.
+    switch (mark.sample) {
+      case Sample::kGrid: break;
+      case Sample::kLaunch: m.note = "launch:" + mark.event; break;
+      case Sample::kBeforeContact: m.note = "before:" + mark.event; break;
+      case Sample::kAfterContact: m.note = "after:" + mark.event; break;
+      case Sample::kEnd: m.note = "end:" + mark.event; break;
+    }
     Time stamp = Time::from_seconds(b.t);
     if (stamp < last_truth_stamp_) stamp = last_truth_stamp_;
     last_truth_stamp_ = stamp;
@@ -624,7 +615,7 @@ class BallWorld final : public Node {
   }
 
   void detect_plane(const domain::BallState& b) {
-    FlightLabel& l = flight_.label;
+    msg::SimFlightLabel& l = flight_.label;
     if (l.toward_robot && !l.reaches_plane && flight_.last && flight_.last->t < b.t &&
         flight_.last->position.x() > plane_x_ && b.position.x() <= plane_x_) {
       const domain::BallState& a = *flight_.last;
@@ -635,7 +626,7 @@ class BallWorld final : public Node {
     flight_.last = b;
   }
 
-  void set_plane(FlightLabel& l, const domain::BallState& c, bool counterfactual) {
+  void set_plane(msg::SimFlightLabel& l, const domain::BallState& c, bool counterfactual) {
     l.reaches_plane = true;
     l.plane_counterfactual = counterfactual;
     l.plane_after_bounce = flight_.bounced_robot_half;
@@ -647,7 +638,7 @@ class BallWorld final : public Node {
 
   // Where the ball would have crossed the hitting plane without the racket, from the state
   // just before the contact.
-  void counterfactual_plane(FlightLabel& l, const domain::BallState& before) {
+  void counterfactual_plane(msg::SimFlightLabel& l, const domain::BallState& before) {
     domain::BallState s = before;
     bool bounced = flight_.bounced_robot_half;
     const double dt = options_.step;
@@ -683,19 +674,13 @@ class BallWorld final : public Node {
   void open_flight(std::int64_t id, const WorldEvent& e, std::string kind, std::string label) {
     flight_ = OpenFlight{};
     flight_.open = true;
-    FlightLabel& l = flight_.label;
+    msg::SimFlightLabel& l = flight_.label;
     l.flight = id;
     l.rally = e.rally;
     l.flight_in_rally = e.flight;
     l.kind = std::move(kind);
     l.label = std::move(label);
-    if (l.kind == "ball_machine") {
-      const auto colon = l.label.find(':');
-      l.spin_class = colon == std::string::npos ? "" : l.label.substr(colon + 1);
-    } else if (l.kind == "serve" || l.kind == "rally_stroke") {
-      if (l.label.ends_with(":topspin")) l.spin_class = "topspin";
-      if (l.label.ends_with(":backspin")) l.spin_class = "backspin";
-    }
+    if (e.type == EventType::kLaunch) l.spin_class = e.spin_class;
     l.toward_robot = e.ball.velocity.x() < 0;
     l.start_time = Time::from_seconds(e.t);
     l.start_position = e.ball.position;
@@ -708,13 +693,14 @@ class BallWorld final : public Node {
   void on_event(NodeContext& ctx, const WorldEvent& e) {
     const std::string name = to_string(e.type);
     ++event_counts_[name];
-    Json d;
-    d["t"] = e.t;
-    d["rally"] = e.rally;
-    d["flight_in_rally"] = e.flight;
-    d["position"] = vec_json(e.ball.position);
-    d["velocity"] = vec_json(e.ball.velocity);
-    d["spin"] = vec_json(e.ball.spin);
+    msg::WorldEvent d;
+    d.name = name;
+    d.t = e.t;
+    d.rally = e.rally;
+    d.flight_in_rally = e.flight;
+    d.position = e.ball.position;
+    d.velocity = e.ball.velocity;
+    d.spin = e.ball.spin;
     domain::BallState before;
     before.t = e.t;
     before.position = e.ball.position;
@@ -734,9 +720,10 @@ class BallWorld final : public Node {
         open_flight(id, e, to_string(e.launch_kind), e.label);
         if (e.launch_kind != LaunchKind::kRallyStroke) orientation_->new_ball();
         flight_.first_sample_pending = true;
-        flight_.launch_note = std::string(kTruthNoteLaunch) + to_string(e.launch_kind);
-        d["kind"] = to_string(e.launch_kind);
-        d["label"] = e.label;
+        flight_.launch_mark = TruthMark{Sample::kLaunch, to_string(e.launch_kind)};
+        d.launch_kind = to_string(e.launch_kind);
+        d.label = e.label;
+        d.spin_class = e.spin_class;
         break;
       }
       case EventType::kRacketHit: {
@@ -752,11 +739,11 @@ class BallWorld final : public Node {
         last_hit_velocity_before_ = e.velocity_before;
         last_hit_time_ = e.t;
         contact = true;
-        d["face"] = e.face;
-        d["regime"] = e.regime;
-        d["incoming_flight"] = before_id;
-        d["velocity_before"] = vec_json(e.velocity_before);
-        d["spin_before"] = vec_json(e.spin_before);
+        d.face = e.face;
+        d.regime = e.regime;
+        d.incoming_flight = before_id;
+        d.velocity_before = e.velocity_before;
+        d.spin_before = e.spin_before;
         break;
       }
       case EventType::kBounceRobotHalf:
@@ -771,7 +758,7 @@ class BallWorld final : public Node {
           if (e.type == EventType::kBounceRobotHalf) flight_.bounced_robot_half = true;
         }
         if (flight_.open && flight_.label.flight == id && !flight_.label.bounced) {
-          FlightLabel& l = flight_.label;
+          msg::SimFlightLabel& l = flight_.label;
           l.bounced = true;
           l.bounce_on_robot_half = e.type == EventType::kBounceRobotHalf;
           l.bounce_time = Time::from_seconds(e.t);
@@ -782,9 +769,9 @@ class BallWorld final : public Node {
           l.bounce_spin_out = e.ball.spin;
         }
         contact = true;
-        d["regime"] = e.regime;
-        d["velocity_before"] = vec_json(e.velocity_before);
-        d["spin_before"] = vec_json(e.spin_before);
+        d.regime = e.regime;
+        d.velocity_before = e.velocity_before;
+        d.spin_before = e.spin_before;
         break;
       }
       case EventType::kNetCord:
@@ -792,8 +779,8 @@ class BallWorld final : public Node {
         id = id_of(e.rally, e.flight);
         before_id = id;
         contact = true;
-        d["velocity_before"] = vec_json(e.velocity_before);
-        d["spin_before"] = vec_json(e.spin_before);
+        d.velocity_before = e.velocity_before;
+        d.spin_before = e.spin_before;
         break;
       case EventType::kOpponentMiss:
         id = id_of(e.rally, e.flight);
@@ -805,21 +792,21 @@ class BallWorld final : public Node {
         id = id_of(e.rally, e.flight);
         close_flight(ctx, e.t, name);
         end_id_ = id;
-        end_note_ = std::string(kTruthNoteEnd) + name;
+        end_mark_ = TruthMark{Sample::kEnd, name};
         break;
     }
-    d["flight"] = id;
+    d.flight = id;
 
     // The referee first (its verdicts carry this event's time), then the event itself, then the
     // exact states around a contact.
     referee_->on_event(e);
     publish_new_strokes(ctx, e.t);
-    ctx.publish(kEvents, Time::from_seconds(e.t), Event{name, d.dump()});
+    ctx.publish(kEvents, Time::from_seconds(e.t), std::move(d));
     if (contact && contact_samples_) {
-      publish_truth(ctx, before, before_id, std::string(kTruthNoteBefore) + name);
+      publish_truth(ctx, before, before_id, TruthMark{Sample::kBeforeContact, name});
       domain::BallState after = e.ball;
       after.t = e.t;
-      publish_truth(ctx, after, id, std::string(kTruthNoteAfter) + name);
+      publish_truth(ctx, after, id, TruthMark{Sample::kAfterContact, name});
     }
   }
 
@@ -847,16 +834,17 @@ class BallWorld final : public Node {
         o.ball_state_at_hit.segment<3>(3) = r.hit_time == last_hit_time_ ? last_hit_velocity_before_ : r.velocity_after;
         o.ball_state_at_hit.segment<3>(6) = r.spin_before;
       }
-      Json note;
-      note["result"] = to_string(r.result);
-      note["rally"] = r.rally;
-      note["index_in_rally"] = r.index_in_rally;
-      note["incoming"] = r.incoming_label;
-      note["face"] = r.face;
-      note["landed"] = r.landing.has_value();
-      note["reward"] = r.reward ? Json(*r.reward) : Json(nullptr);
-      if (r.hit) note["velocity_after"] = vec_json(r.velocity_after);
-      o.note = note.dump();
+      o.result = result_message(r.result);
+      o.landed = r.landing.has_value();
+      if (r.hit) o.velocity_after = r.velocity_after;
+      o.reward = r.reward;
+      o.rally = r.rally;
+      o.index_in_rally = r.index_in_rally;
+      o.incoming = r.incoming_label;
+      o.face = r.face;
+      o.note = std::string(to_string(r.result)) + ": rally " + std::to_string(r.rally) + " stroke " +
+               std::to_string(r.index_in_rally) + ", incoming " + r.incoming_label +
+               (r.face.empty() ? "" : ", " + r.face + " face");
       Time stamp = Time::from_seconds(t);
       if (stamp < last_outcome_stamp_) stamp = last_outcome_stamp_;
       last_outcome_stamp_ = stamp;
@@ -886,7 +874,7 @@ class BallWorld final : public Node {
   std::int64_t flight_count_ = 0;
   OpenFlight flight_;
   std::int64_t end_id_ = -1;
-  std::string end_note_;
+  TruthMark end_mark_;
   Eigen::Vector3d last_hit_velocity_before_ = Eigen::Vector3d::Zero();
   double last_hit_time_ = std::numeric_limits<double>::quiet_NaN();
 

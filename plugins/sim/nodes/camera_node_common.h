@@ -1,14 +1,15 @@
 // Shared parts of the simulated camera nodes sim/Camera (camera_node.cpp) and sim/PixelCamera
-// (pixel_camera_node.cpp): the truth buffer that interpolates sim/BallWorld's truth to any
+// (pixel_camera_node.cpp): their common parameters (which camera of which rig, the frame range, the
+// publication latency and how long to wait for the truth), the truth buffer that interpolates sim/BallWorld's truth to any
 // instant, the robot-state buffer, the camera's frame clock, and loading one camera of a rig.
 //
 // Truth (sim/BallWorld.truth, docs/sim.md): topspin.BallState on the 1 kHz grid while a ball is
-// in play, plus exact samples at contacts ("before:<event>" then "after:<event>", same stamp), at
-// a launch ("launch:<kind>") and at the ball's death ("end:<event>"); nothing while no ball is
-// in play. TruthBuffer::at(t) is the ball at t: cubic Hermite between the two samples around t
+// in play, plus exact samples at contacts (sample kBeforeContact then kAfterContact, same stamp),
+// at a launch (kLaunch) and at the ball's death (kEnd); nothing while no ball is in play.
+// TruthBuffer::at(t) is the ball at t: cubic Hermite between the two samples around t
 // (sim::interpolate; never across a jump: a zero-length before/after pair is skipped, a segment
-// that ends at a launch is extrapolated from its start, a segment that starts at an "end:"
-// sample has no ball), or nothing when no ball is in play.
+// that ends at a launch is extrapolated from its start, a segment that starts at a kEnd sample
+// has no ball), or nothing when no ball is in play.
 //
 // Waiting for the truth: truth reaches a camera up to one world update (1 ms) after the time it
 // describes, later when the world waits for a robot. A frame exposed over [t0, t1] is therefore
@@ -32,14 +33,52 @@
 
 #include <topspin/messages.h>
 #include <topspin/node.h>
+#include <topspin/param_struct.h>
 
-#include "sim_messages.h"
 #include "topspin/domain/ball_logo.h"
 #include "topspin/domain/ball_state.h"
 #include "topspin/domain/camera_model.h"
 #include "topspin/sim/observation_model.h"
 
 namespace topspin::sim::nodes::camera {
+
+// ---- parameters ------------------------------------------------------------------------------
+
+// The parameters both camera nodes have, declared once (add_params<CameraStream>).
+struct CameraStream {
+  std::string camera = "cam0";
+  std::string rig;  // empty: the built-in default lab rig
+  double start_time = 0;
+  std::int64_t frames = 0;
+  double latency = 0.004;
+  double truth_wait = 0.003;
+  double input_timeout = 0.1;
+  template <class Self, class V>
+  static void params(Self& o, V& v) {
+    v("camera", o.camera).doc("Camera id in the calibration file.");
+    v("rig", o.rig)
+        .path()
+        .doc("Calibration YAML (docs/calibration-format.md); empty = the built-in default lab rig (the same as "
+             "graphs/vision_rig.yaml).");
+    v("start_time", o.start_time).unit("s").range(0, 1e6).doc("Exposure start of frame 0.");
+    v("frames", o.frames).min(0).doc("Frames to make (render, or detect in); 0 = until the run ends.");
+    v("latency", o.latency)
+        .unit("s")
+        .range(0, 1)
+        .doc("A frame (detection) is published no earlier than this after the end of its exposure (readout, "
+             "transfer), nor before the truth covering it is complete.");
+    v("truth_wait", o.truth_wait)
+        .unit("s")
+        .range(0, 1)
+        .doc("With no ball in play, wait this long after the exposure for a launch to be reported (longer than the "
+             "world's update period).");
+    v("input_timeout", o.input_timeout)
+        .unit("s")
+        .range(0, 10)
+        .doc("Make the frame at the latest this long after the exposure even if the truth (or robot states) covering "
+             "it have not arrived (counted as late frames).");
+  }
+};
 
 // ---- truth ----------------------------------------------------------------------------------
 
@@ -61,8 +100,8 @@ class TruthBuffer {
     s.flight = m.flight;
     if (m.orientation && m.orientation->coeffs().allFinite() && m.orientation->norm() > 0.5)
       s.orientation = m.orientation->normalized();
-    s.launch = m.note.starts_with(kTruthNoteLaunch);
-    s.end = m.note.starts_with(kTruthNoteEnd);
+    s.launch = m.sample == msg::BallState::Sample::kLaunch;
+    s.end = m.sample == msg::BallState::Sample::kEnd;
     samples_.push_back(std::move(s));
     return Push::kAccepted;
   }

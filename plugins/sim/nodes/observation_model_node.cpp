@@ -1,5 +1,5 @@
 // sim/ObservationModel — what the stereo triangulation would output, made from the truth
-// (issue 3 item 2; plugins/sim/lib/include/topspin/sim/observation_model.h; dissertation ch. 3.1
+// (plugins/sim/lib/include/topspin/sim/observation_model.h; dissertation ch. 3.1
 // and 4.1: cameras at 150 Hz, a few mm of triangulation noise, missed detections, the player's
 // hand or racket detected as the ball near the start of a flight).
 //
@@ -21,8 +21,8 @@
 // It is a node of its own so that a graph switches between it and rendered cameras + detectors
 // + triangulation by replacing this one node (both end in topspin.BallObservation; docs/sim.md).
 // Every draw comes from ctx.seed(), frame by frame: the same graph and seed give the same
-// observations. Hand outliers need to know that a human launched the flight: the truth's
-// "launch:serve" / "launch:rally_stroke" note (sim_messages.h) tells it. Flights are told apart
+// observations. Hand outliers need to know that a human launched the flight: the truth's launch
+// sample (sample kLaunch, event serve / rally_stroke: topspin/msg/ball.h) tells it. Flights are told apart
 // by the truth's `flight` id: the model never interpolates across two flights.
 // Ordering: publications never overtake each other (a camera pipeline is a FIFO): a frame whose
 // latency draw would publish it before its predecessor waits for it, and a jittered stamp that
@@ -37,7 +37,6 @@
 #include <topspin/messages.h>
 #include <topspin/plugin.h>
 
-#include "sim_messages.h"
 #include "topspin/sim/observation_model.h"
 #include "world_params.h"
 
@@ -110,7 +109,14 @@ class ObservationModelNode final : public Node {
         .param(ParamSpec::text("camera_label", "observation_model")
                    .doc("Written into BallObservation.cameras (what triangulation would list as the cameras used)."))
         .doc("Replace this node by cameras + detectors + triangulation to get observations through image "
-             "processing; see docs/sim.md.");
+             "processing; see docs/sim.md.")
+        .rule([](const Params& p) {
+          if (p.real("hand_offset_max") < p.real("hand_offset_min"))
+            throw std::invalid_argument("parameter 'hand_offset_max' must be >= 'hand_offset_min'");
+          if (!(vector3_param(p, "visible_min").array() < vector3_param(p, "visible_max").array()).all())
+            throw std::invalid_argument("parameters 'visible_min' and 'visible_max': every coordinate of visible_min "
+                                        "must be below visible_max");
+        });
   }
 
   void configure(NodeContext& ctx) override {
@@ -126,9 +132,6 @@ class ObservationModelNode final : public Node {
     o.hand_outlier_probability = p.real("hand_outlier_probability");
     o.hand_offset_min = p.real("hand_offset_min");
     o.hand_offset_max = p.real("hand_offset_max");
-    if (o.hand_offset_max < o.hand_offset_min) {
-      throw std::invalid_argument("parameter 'hand_offset_max' must be >= 'hand_offset_min'");
-    }
     o.random_outlier_probability = p.real("random_outlier_probability");
     o.random_outlier_sigma = p.real("random_outlier_sigma");
     o.timestamp_jitter_sigma = p.real("timestamp_jitter_sigma");
@@ -136,14 +139,10 @@ class ObservationModelNode final : public Node {
     o.latency_sigma = p.real("latency_sigma");
     o.latency_min = p.real("latency_min");
     const Eigen::Vector3d lo = vector3_param(p, "visible_min"), hi = vector3_param(p, "visible_max");
-    if (!(lo.array() < hi.array()).all()) {
-      throw std::invalid_argument("parameters 'visible_min' and 'visible_max': every coordinate of visible_min must be "
-                                  "below visible_max");
-    }
     o.visible = Eigen::AlignedBox3d(lo, hi);
     o.include_truth = true;
     o.seed = ctx.seed();
-    model_.emplace(o);  // the ranges above leave nothing for it to refuse
+    model_.emplace(o);  // the ranges and the spec's rule leave nothing for it to refuse
     camera_label_ = p.text("camera_label");
     ctx.on(kTruth, [this, &ctx](const msg::BallState& m, Time stamp) { on_truth(ctx, m, stamp); });
   }
@@ -172,14 +171,13 @@ class ObservationModelNode final : public Node {
       }
       return;
     }
-    if (m.note.starts_with(kTruthNoteLaunch)) {
+    if (m.sample == msg::BallState::Sample::kLaunch) {
       WorldEvent launch;
       launch.type = EventType::kLaunch;
       launch.t = t;
-      const std::string kind = m.note.substr(kTruthNoteLaunch.size());
-      launch.launch_kind = kind == "serve"          ? LaunchKind::kServe
-                           : kind == "rally_stroke" ? LaunchKind::kRallyStroke
-                                                    : LaunchKind::kBallMachine;
+      launch.launch_kind = m.event == to_string(LaunchKind::kServe)         ? LaunchKind::kServe
+                           : m.event == to_string(LaunchKind::kRallyStroke) ? LaunchKind::kRallyStroke
+                                                                            : LaunchKind::kBallMachine;
       model_->on_event(launch);
     }
     TruthSample s;

@@ -7,10 +7,10 @@
 //   and predicts the true flight with the world's own physics, which no real robot can.
 //
 //   consumes  truth   : topspin.BallState    sim/BallWorld.truth
-//             events  : topspin.Event        optional, sim/BallWorld.events: the world_config event
-//                                            gives it the world's physics and goals (so the two
-//                                            cannot disagree), launch events the rally numbers
-//                                            (goals cycle per robot stroke within a rally)
+//             config  : topspin.WorldConfig  optional, sim/BallWorld.config: the world's physics,
+//                                            table, racket and goals (so the two cannot disagree)
+//             events  : topspin.WorldEvent   optional, sim/BallWorld.events: the launches' rally
+//                                            numbers (goals cycle per robot stroke within a rally)
 //   produces  racket  : topspin.RacketPose   at `rate` (default 250 Hz: the RSI cycle of 4 ms),
 //                                            stamped on the grid k / rate
 //             plans   : topspin.Event        "plan", one per planned stroke; detail = JSON (hit
@@ -33,8 +33,6 @@
 #include <topspin/messages.h>
 #include <topspin/plugin.h>
 
-#include "ball_world_node.h"
-#include "sim_messages.h"
 #include "topspin/sim/oracle_racket.h"
 #include "world_params.h"
 
@@ -43,12 +41,80 @@ namespace topspin::sim::nodes {
 namespace {
 
 constexpr Input<msg::BallState> kTruth{"truth", "True ball state (sim/BallWorld.truth)."};
-constexpr Input<Event> kEvents{"events", "sim/BallWorld.events (world_config and launches).", true};
+constexpr Input<msg::WorldConfig> kConfig{"config", "sim/BallWorld.config: the world's physics, table, racket, goals.", true};
+constexpr Input<msg::WorldEvent> kEvents{"events", "sim/BallWorld.events (the launches' rally numbers).", true};
 constexpr Output<msg::RacketPose> kRacket{"racket", "Racket pose and velocity in the table frame."};
 constexpr Output<Event> kPlans{"plans", "One 'plan' event per planned stroke (JSON detail)."};
 
 Json vec_json(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
 Json vec_json(const Eigen::Vector2d& v) { return Json::array({v.x(), v.y()}); }
+
+ContactMaterial material_from(const msg::WorldConfig::Material& m, const char* what) {
+  ContactMaterial out;
+  out.restitution = m.restitution;
+  out.restitution_slope = m.restitution_slope;
+  out.min_restitution = m.min_restitution;
+  out.friction = m.friction;
+  out.tangential_restitution = m.tangential_restitution;
+  out.validate(what);  // throws std::invalid_argument naming the field
+  return out;
+}
+
+// The world's physics, scene and racket as the oracle's options; throws std::invalid_argument
+// for a configuration the world could not have run with (e.g. from a damaged recording).
+void apply_world_config(const msg::WorldConfig& c, OracleRacketOptions& o) {
+  auto finite = [](const char* name, double v) {
+    if (!std::isfinite(v)) throw std::invalid_argument(std::string(name) + " is not finite");
+  };
+  for (const auto& [name, v] : {std::pair{"ball_mass", c.ball_mass}, {"ball_radius", c.ball_radius},
+                                {"ball_inertia_factor", c.ball_inertia_factor}, {"air_density", c.air_density},
+                                {"air_kinematic_viscosity", c.air_kinematic_viscosity}, {"gravity", c.gravity},
+                                {"drag_coefficient", c.drag_coefficient}, {"drag_spin_slope", c.drag_spin_slope},
+                                {"lift_a", c.lift_a}, {"lift_b", c.lift_b}, {"lift_linear_slope", c.lift_linear_slope},
+                                {"spin_decay_coefficient", c.spin_decay_coefficient},
+                                {"rest_normal_speed", c.rest_normal_speed}, {"racket_radius", c.racket_radius},
+                                {"racket_thickness", c.racket_thickness}})
+    finite(name, v);
+  if (!(c.ball_mass > 0 && c.ball_radius > 0 && c.ball_inertia_factor > 0))
+    throw std::invalid_argument("ball_mass, ball_radius and ball_inertia_factor must be positive");
+  TruthPhysicsOptions& ph = o.physics;
+  ph.ball.mass = c.ball_mass;
+  ph.ball.radius = c.ball_radius;
+  ph.ball.inertia_factor = c.ball_inertia_factor;
+  ph.air.density = c.air_density;
+  ph.air.kinematic_viscosity = c.air_kinematic_viscosity;
+  ph.air.gravity = c.gravity;
+  ph.air.buoyancy = c.buoyancy;
+  ph.aero.drag_model = c.drag_model == msg::WorldConfig::DragModel::kConstant ? DragModel::kConstant
+                                                                                : DragModel::kSphereReynolds;
+  ph.aero.drag_coefficient = c.drag_coefficient;
+  ph.aero.drag_spin_slope = c.drag_spin_slope;
+  ph.aero.lift_model = c.lift_model == msg::WorldConfig::LiftModel::kLinear ? LiftModel::kLinear : LiftModel::kSaturating;
+  ph.aero.lift_a = c.lift_a;
+  ph.aero.lift_b = c.lift_b;
+  ph.aero.lift_linear_slope = c.lift_linear_slope;
+  ph.aero.spin_decay_coefficient = c.spin_decay_coefficient;
+  SceneOptions& sc = o.scene;
+  sc.table.length = c.table_length;
+  sc.table.width = c.table_width;
+  sc.table.net_x = c.net_x;
+  sc.table.net_height = c.net_height;
+  sc.table.net_overhang = c.net_overhang;
+  sc.table.surface_height = c.surface_height;
+  sc.table.surface_z = c.surface_z;
+  if (const std::string why = sc.table.validate(); !why.empty()) throw std::invalid_argument(why);
+  sc.table_material = material_from(c.table_material, "table_material");
+  sc.net_cord = material_from(c.net_cord, "net_cord");
+  sc.net_body = material_from(c.net_body, "net_body");
+  sc.rest_normal_speed = c.rest_normal_speed;
+  if (c.max_contacts_per_step < 1 || c.max_contacts_per_step > 1000)
+    throw std::invalid_argument("max_contacts_per_step must be 1..1000");
+  sc.max_contacts_per_step = static_cast<int>(c.max_contacts_per_step);
+  o.geometry.radius = c.racket_radius;
+  o.geometry.thickness = c.racket_thickness;
+  o.materials.red = material_from(c.racket_red, "racket_red");
+  o.materials.black = material_from(c.racket_black, "racket_black");
+}
 
 class ScriptedRacket final : public Node {
  public:
@@ -58,6 +124,7 @@ class ScriptedRacket final : public Node {
                     "Truth-informed stand-in robot racket for running the world's closed loop. NEVER use it to "
                     "evaluate estimators or policies.")
         .input(kTruth)
+        .input(kConfig)
         .input(kEvents)
         .output(kRacket)
         .output(kPlans)
@@ -83,7 +150,7 @@ class ScriptedRacket final : public Node {
                    .unit("m")
                    .range(-3, 6)
                    .doc("Goal points x1, y1, x2, y2, ... on the opponent's half, cycled per stroke in a rally; empty = "
-                        "the world's goals (from its world_config event), else (2.4, 0)."))
+                        "the world's goals (from its config), else (2.4, 0)."))
         .param(ParamSpec::real("max_reach_y", d.max_reach_y).unit("m").positive().max(5).doc("Balls crossing the plane farther out are not played."))
         .param(ParamSpec::real("min_hit_height", d.min_hit_height)
                    .unit("m")
@@ -96,7 +163,13 @@ class ScriptedRacket final : public Node {
                    .unit("s")
                    .range(1e-5, 0.01)
                    .doc("Step of its prediction of the incoming truth flight."))
-        .doc("A test fixture for the world's loop, not a robot: it reads the true ball state. See docs/sim.md.");
+        .doc("A test fixture for the world's loop, not a robot: it reads the true ball state. See docs/sim.md.")
+        .rule([](const Params& p) {
+          if (p.reals("racket_speeds").empty()) throw std::invalid_argument("parameter 'racket_speeds' must not be empty");
+          if (!(p.real("min_pitch") < p.real("max_pitch")))
+            throw std::invalid_argument("parameter 'min_pitch' must be below 'max_pitch'");
+          (void)points_param(p.reals("goals"), "parameter 'goals'");  // pairs
+        });
   }
 
   void configure(NodeContext& ctx) override {
@@ -104,7 +177,6 @@ class ScriptedRacket final : public Node {
     options_.rate = p.real("rate");
     options_.hitting_plane_x = p.real("hitting_plane_x");
     options_.racket_speeds = p.reals("racket_speeds");
-    if (options_.racket_speeds.empty()) throw std::invalid_argument("parameter 'racket_speeds' must not be empty");
     options_.approach_time = p.real("approach_time");
     options_.park_position = vector3_param(p, "park_position");
     own_goals_ = points_param(p.reals("goals"), "parameter 'goals'");
@@ -113,14 +185,14 @@ class ScriptedRacket final : public Node {
     options_.min_hit_height = p.real("min_hit_height");
     options_.min_pitch = p.real("min_pitch");
     options_.max_pitch = p.real("max_pitch");
-    if (!(options_.min_pitch < options_.max_pitch)) {
-      throw std::invalid_argument("parameter 'min_pitch' must be below 'max_pitch'");
-    }
     options_.pitch_step = p.real("pitch_step");
     options_.prediction_step = p.real("prediction_step");
     oracle_.emplace(options_);
     ctx.on(kTruth, [this, &ctx](const msg::BallState& m, Time stamp) { on_truth(ctx, m, stamp); });
-    ctx.on(kEvents, [this](const Event& e, Time) { on_event(e); });
+    ctx.on(kConfig, [this](const msg::WorldConfig& c, Time) { on_config(c); });
+    ctx.on(kEvents, [this](const msg::WorldEvent& e, Time) {
+      if (e.name == "launch") rally_ = static_cast<int>(e.rally);
+    });
     ctx.add_timer(Duration::seconds(1.0 / options_.rate), [this, &ctx] { publish_until(ctx, ctx.now()); });
   }
 
@@ -132,35 +204,17 @@ class ScriptedRacket final : public Node {
   }
 
  private:
-  void on_event(const Event& e) {
-    if (e.name == kWorldConfigEvent) {
-      Json cfg;
-      try {
-        cfg = Json::parse(e.detail);
-        const Params wp = params_from_json(ball_world_spec(), cfg.at("params"));
-        const WorldOptions w = world_options_from_params(wp);
-        options_.physics = w.physics;
-        options_.scene = w.scene;
-        options_.geometry = w.racket_geometry;
-        options_.materials = w.racket_materials;
-        if (own_goals_.empty()) {
-          std::vector<Eigen::Vector2d> goals;
-          for (const Json& g : cfg.at("goals")) goals.emplace_back(g.at(0).get<double>(), g.at(1).get<double>());
-          if (!goals.empty()) options_.goals = goals;
-        }
-      } catch (const std::exception& ex) {
-        throw std::runtime_error(std::string("world_config event: ") + ex.what());
-      }
-      oracle_.emplace(options_);
-      // Keep the publication grid where it was: states already sent are not sent again.
-      if (states_ > 0) (void)oracle_->states_until(last_state_t_ + 1e-12);
-      have_config_ = true;
-      return;
+  void on_config(const msg::WorldConfig& c) {
+    try {
+      apply_world_config(c, options_);
+    } catch (const std::exception& ex) {
+      throw std::runtime_error(std::string("world config: ") + ex.what());
     }
-    if (e.name == "launch") {
-      const Json d = Json::parse(e.detail, nullptr, false);
-      if (d.is_object() && d.contains("rally") && d["rally"].is_number_integer()) rally_ = d["rally"].get<int>();
-    }
+    if (own_goals_.empty() && !c.goals.empty()) options_.goals = c.goals;
+    oracle_.emplace(options_);
+    // Keep the publication grid where it was: states already sent are not sent again.
+    if (states_ > 0) (void)oracle_->states_until(last_state_t_ + 1e-12);
+    have_config_ = true;
   }
 
   void on_truth(NodeContext& ctx, const msg::BallState& m, Time stamp) {

@@ -5,12 +5,14 @@
 //   sim/ObservationModel  observation_model_node.cpp
 //   sim/ScriptedRacket    scripted_racket_node.cpp
 // (and the camera nodes of the vision engineer, built when TOPSPIN_SIM_HAS_RENDER is defined).
-// This file holds the plugin's one TOPSPIN_PLUGIN block and registers the plugin's own message
-// types, so recordings that contain them replay without the nodes being used.
+// This file holds the plugin's one TOPSPIN_PLUGIN block and registers the message types its nodes
+// publish (topspin/msg/labels.h, world.h), so recordings that contain them replay without the
+// nodes being used.
+#include <topspin/messages.h>
 #include <topspin/plugin.h>
 
-#include "sim_messages.h"
-
 TOPSPIN_PLUGIN("sim", TOPSPIN_VERSION_STRING) {
-  registry.add_message<topspin::sim::FlightLabel>();
+  registry.add_message<topspin::msg::SimFlightLabel>();
+  registry.add_message<topspin::msg::WorldConfig>();
+  registry.add_message<topspin::msg::WorldEvent>();
 }

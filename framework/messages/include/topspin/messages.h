@@ -3,5 +3,7 @@
 #pragma once
 
 #include "topspin/msg/ball.h"
+#include "topspin/msg/labels.h"
 #include "topspin/msg/robot.h"
 #include "topspin/msg/vision.h"
+#include "topspin/msg/world.h"

@@ -4,14 +4,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <iterator>
 #include <limits>
 #include <map>
-#include <nlohmann/json.hpp>
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
 
-#include "topspin/eval/csv_table.h"
+#include "topspin/domain/csv_table.h"
 #include "topspin/policy/plot.h"
 
 namespace topspin::policy {
@@ -35,18 +35,27 @@ std::string fixed(double v, int digits) {
 
 }  // namespace
 
+std::string stroke_result_name(long long code) {
+  // topspin.StrokeOutcome::Result's numbering (topspin/msg/robot.h); this library does not use
+  // the framework, tests/policy checks that the two agree.
+  static const char* const names[] = {"returned", "missed", "own_half", "out", "net", "volley", "double_hit"};
+  if (code < 0 || code >= static_cast<long long>(std::size(names)))
+    throw std::runtime_error("result " + std::to_string(code) + " is not a stroke result (0..6)");
+  return names[code];
+}
+
 std::vector<DrillStroke> read_drill_outcomes(const std::string& path) {
-  const std::vector<eval::CsvRow> rows = eval::parse_csv(eval::read_text_file(path), path);
+  const std::vector<domain::CsvRow> rows = domain::parse_csv(domain::read_text_file(path), path);
   if (rows.empty()) throw std::runtime_error(path + ": empty file (no header)");
   std::map<std::string, std::size_t> column;
   for (std::size_t i = 0; i < rows[0].fields.size(); ++i) column[rows[0].fields[i]] = i;
   for (const char* required : {"hit", "returned", "error_to_target"})
     if (!column.count(required))
       throw std::runtime_error(path + ":" + std::to_string(rows[0].line) + ": no column '" + required + "'");
-  const auto note_column = column.find("note");
+  const auto result_column = column.find("result");
   std::vector<DrillStroke> out;
   for (std::size_t r = 1; r < rows.size(); ++r) {
-    const eval::CsvRow& row = rows[r];
+    const domain::CsvRow& row = rows[r];
     const std::string where = path + ":" + std::to_string(row.line);
     auto field = [&](const std::string& name) -> const std::string& {
       const std::size_t i = column.at(name);
@@ -57,13 +66,18 @@ std::vector<DrillStroke> read_drill_outcomes(const std::string& path) {
     s.hit = flag(field("hit"), where);
     s.returned = flag(field("returned"), where);
     if (s.returned) {
-      const auto e = eval::parse_number(field("error_to_target"));
+      const auto e = domain::parse_number(field("error_to_target"));
       if (!e || !std::isfinite(*e)) throw std::runtime_error(where + ": error_to_target is not a number");
       s.error_to_goal = *e;
     }
-    if (note_column != column.end() && note_column->second < row.fields.size() && !row.fields[note_column->second].empty()) {
-      const auto note = nlohmann::json::parse(row.fields[note_column->second], nullptr, false);
-      if (note.is_object() && note.contains("result") && note["result"].is_string()) s.result = note["result"];
+    if (result_column != column.end()) {
+      const auto code = domain::parse_number(field("result"));
+      if (!code || *code != std::floor(*code) || std::abs(*code) > 1e9) throw std::runtime_error(where + ": result is not an integer");
+      try {
+        s.result = stroke_result_name(static_cast<long long>(*code));
+      } catch (const std::runtime_error& e) {
+        throw std::runtime_error(where + ": " + e.what());
+      }
     }
     out.push_back(std::move(s));
   }

@@ -174,6 +174,7 @@ std::optional<LaunchEvent> BallMachine::next_ball(double earliest) {
   e.spin = spin;
   e.kind = LaunchKind::kBallMachine;
   e.label = "ball_machine:" + to_string(o.setting);
+  e.spin_class = to_string(o.setting);
   ++launched_;
   return e;
 }

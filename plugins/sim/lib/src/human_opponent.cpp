@@ -127,6 +127,7 @@ std::optional<LaunchEvent> HumanOpponent::next_ball(double earliest) {
     if (e) {
       e->kind = LaunchKind::kServe;
       e->label = std::string(to_string(options_.drill)) + ":serve:" + (top ? "topspin" : "backspin");
+      e->spin_class = top ? "topspin" : "backspin";
       ++serves_;
       return e;
     }
@@ -190,6 +191,7 @@ std::optional<LaunchEvent> HumanOpponent::play_back(const domain::BallState& bal
   e->kind = LaunchKind::kRallyStroke;
   e->label = std::string(to_string(options_.drill)) + ":stroke" + std::to_string(stroke_in_rally_) + ":" +
              (top ? "topspin" : "backspin");
+  e->spin_class = top ? "topspin" : "backspin";
   return e;
 }
 

@@ -105,6 +105,7 @@ void World::start_ball(const LaunchEvent& l, bool new_rally, std::vector<WorldEv
     WorldEvent e = make_event(EventType::kLaunch, ball_);
     e.launch_kind = l.kind;
     e.label = l.label;
+    e.spin_class = l.spin_class;
     events->push_back(std::move(e));
   }
   if (samples) samples->push_back(TruthSample{ball_, rally_, flight_});

@@ -60,10 +60,26 @@ struct SpinEstimate {
 };
 
 // Estimated ball state at the packet's stamp. `valid == false` is the explicit "no estimate"
-// state (too few observations, rejected input); `note` says why.
+// state (too few observations, rejected input); `note` says why (for people).
+//
+// A simulator's truth stream (sim/BallWorld.truth) marks in `sample` and `event` where a state
+// lies in the ball's life: besides the ordinary samples on its grid (kGrid) it publishes the
+// first state of a launched flight (kLaunch, event = ball_machine | serve | rally_stroke), the
+// exact states just before and just after every contact, same stamp (kBeforeContact, then
+// kAfterContact; event = bounce_robot_half | bounce_opponent_half | net_cord | net_body |
+// racket_hit), and the last state of a dead ball (kEnd; event = floor | left_scene |
+// ball_at_rest | timeout). Consumers never interpolate across such a jump. Estimators leave both
+// at kGrid and "".
 struct BallState {
   static constexpr std::string_view kTypeName = "topspin.BallState";
   static constexpr std::string_view kDoc = "Ball position, velocity, spin and covariance.";
+  enum class Sample : int {
+    kGrid = 0,           // an ordinary state (a truth grid sample, every estimate)
+    kLaunch = 1,         // the first state of a launched flight
+    kBeforeContact = 2,  // just before a contact
+    kAfterContact = 3,   // just after it (same stamp as its kBeforeContact)
+    kEnd = 4,            // the last state of a dead ball
+  };
   bool valid = false;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();   // m
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();   // m/s
@@ -75,6 +91,8 @@ struct BallState {
   // orientation integrates the spin (the logo points along the ball frame's +z). Estimators
   // leave it empty.
   std::optional<Eigen::Quaterniond> orientation;
+  Sample sample = Sample::kGrid;
+  std::string event;  // the world event at a sample other than kGrid (see above)
   std::string note;
   template <class Self, class V>
   static void fields(Self& s, V& v) {
@@ -86,6 +104,8 @@ struct BallState {
     v("flight", s.flight);
     v("observations", s.observations);
     v("orientation", s.orientation, "table_from_ball; the logo is the ball frame's +z");
+    v("sample", s.sample, "0 grid, 1 launch, 2 before a contact, 3 after a contact, 4 end of the ball");
+    v("event", s.event);
     v("note", s.note);
   }
 };

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "topspin/reflect.h"
@@ -26,7 +27,10 @@ struct StrokeTarget {
   Eigen::Vector3d ball_velocity = Eigen::Vector3d::Zero();   // predicted ball state at hitting time
   Eigen::Vector3d ball_spin = Eigen::Vector3d::Zero();
   std::int64_t flight = -1;
-  std::string note;
+  // Reach the target as fast as possible whatever hitting_time says (a motion experiment's
+  // targets): the motion planner tracks such a target late instead of aiming short of it.
+  bool as_fast_as_possible = false;
+  std::string note;  // for people
   template <class Self, class V>
   static void fields(Self& s, V& v) {
     v("valid", s.valid);
@@ -37,6 +41,7 @@ struct StrokeTarget {
     v("ball_velocity", s.ball_velocity, "m/s");
     v("ball_spin", s.ball_spin, "rad/s");
     v("flight", s.flight);
+    v("as_fast_as_possible", s.as_fast_as_possible);
     v("note", s.note);
   }
 };
@@ -120,6 +125,16 @@ struct RobotState {
 struct StrokeOutcome {
   static constexpr std::string_view kTypeName = "topspin.StrokeOutcome";
   static constexpr std::string_view kDoc = "Result of one robot stroke: hit, return, landing point, height.";
+  // The verdict (the simulator's referee, plugins/sim/lib referee.h).
+  enum class Result : int {
+    kReturned = 0,   // legal return onto the opponent's half
+    kMissed = 1,     // no racket contact (or the stroke was not executed)
+    kOwnHalf = 2,    // first table contact after the hit on the robot's half
+    kOut = 3,        // no table contact after the hit (long, wide), or off the opponent's half
+    kNet = 4,        // stopped by the net without reaching the opponent's half
+    kVolley = 5,     // hit before the ball bounced on the robot's half
+    kDoubleHit = 6,  // a second racket contact
+  };
   std::int64_t flight = -1;
   bool hit = false;
   bool returned = false;                      // landed on the opponent's half
@@ -129,7 +144,16 @@ struct StrokeOutcome {
   double height_halfway = 0;                  // m above the table, halfway to the landing point
   int rally_length = 0;
   Eigen::Matrix<double, 9, 1> ball_state_at_hit = Eigen::Matrix<double, 9, 1>::Zero();  // p, v, spin
-  std::string note;
+  Result result = Result::kMissed;
+  bool landed = false;                        // the ball touched the table after the hit
+  // The ball just after the racket contact; absent without a hit (or where the source cannot tell).
+  std::optional<Eigen::Vector3d> velocity_after;
+  std::optional<double> reward;               // the referee's reward of a landed ball
+  std::int64_t rally = 0;                     // the world's rally (new ball count) of the stroke
+  std::int64_t index_in_rally = 0;            // the robot's strokes within the rally (1, 2, ...)
+  std::string incoming;                       // the launcher's label of the ball the robot played
+  std::string face;                           // the racket face that hit: red | black | ""
+  std::string note;                           // for people
   template <class Self, class V>
   static void fields(Self& s, V& v) {
     v("flight", s.flight);
@@ -141,8 +165,30 @@ struct StrokeOutcome {
     v("height_halfway", s.height_halfway, "m");
     v("rally_length", s.rally_length);
     v("ball_state_at_hit", s.ball_state_at_hit, "position m, velocity m/s, spin rad/s");
+    v("result", s.result, "0 returned, 1 missed, 2 own half, 3 out, 4 net, 5 volley, 6 double hit");
+    v("landed", s.landed);
+    v("velocity_after", s.velocity_after, "m/s");
+    v("reward", s.reward);
+    v("rally", s.rally);
+    v("index_in_rally", s.index_in_rally);
+    v("incoming", s.incoming);
+    v("face", s.face);
     v("note", s.note);
   }
 };
+
+// The result's name as the referee's reports spell it ("returned", "own_half", ...).
+inline const char* to_string(StrokeOutcome::Result r) {
+  switch (r) {
+    case StrokeOutcome::Result::kReturned: return "returned";
+    case StrokeOutcome::Result::kMissed: return "missed";
+    case StrokeOutcome::Result::kOwnHalf: return "own_half";
+    case StrokeOutcome::Result::kOut: return "out";
+    case StrokeOutcome::Result::kNet: return "net";
+    case StrokeOutcome::Result::kVolley: return "volley";
+    case StrokeOutcome::Result::kDoubleHit: return "double_hit";
+  }
+  return "unknown";
+}
 
 }  // namespace topspin::msg

@@ -1,9 +1,10 @@
 // Learning curves and the Table I analogue of a drill, from the referee's per-stroke outcomes
-// (issue 7 item 5; docs/learning.md "Drills").
+// (docs/learning.md "Drills").
 //
 // Consumes: the CSV that core/CsvSink writes from sim/BallWorld.outcomes (topspin.StrokeOutcome:
-//           columns `hit`, `returned`, `error_to_target` [m], `note` with the referee's JSON
-//           detail, whose "result" is returned | net | out | own_half | missed | ...).
+//           columns `hit`, `returned`, `error_to_target` [m] and, optional, `result`: the
+//           referee's verdict as topspin.StrokeOutcome::Result's number, 0 returned, 1 missed,
+//           2 own_half, 3 out, 4 net, 5 volley, 6 double_hit).
 // Produces: per stroke the running hit rate, return rate and mean error to the goal of the
 //           returned balls over the last 30 and 50 strokes (a CSV), a plot of them (PNG), and the
 //           last-50 / warm-up (first 30) summary the Table I analogue is made of.
@@ -20,7 +21,7 @@ struct DrillStroke {
   bool hit = false;
   bool returned = false;
   double error_to_goal = 0;  // m; meaningful when returned
-  std::string result;        // the referee's verdict ("" when the note has none)
+  std::string result;        // the referee's verdict's name ("" without a `result` column)
 };
 
 struct DrillWindow {
@@ -29,6 +30,10 @@ struct DrillWindow {
   double return_rate = 0;   // [0, 1]
   double error_mm = 0;      // mean error to the goal of the returned balls; NaN when none returned
 };
+
+// The name of a `result` number (topspin.StrokeOutcome::Result: "returned", "own_half", ...);
+// throws std::runtime_error for a number that names no result.
+std::string stroke_result_name(long long code);
 
 // Reads an outcomes CSV (see above). Throws std::runtime_error("<path>:<line>: ...").
 std::vector<DrillStroke> read_drill_outcomes(const std::string& path);

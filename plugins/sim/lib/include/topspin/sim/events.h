@@ -58,6 +58,7 @@ struct WorldEvent {
   // kLaunch only:
   LaunchKind launch_kind = LaunchKind::kBallMachine;
   std::string label;      // setting / drill stroke / dataset id
+  std::string spin_class;  // the launcher's spin class (LaunchEvent::spin_class)
   // kRacketHit only: "red" or "black", and the contact regime ("rolling"/"sliding").
   std::string face;
   std::string regime;

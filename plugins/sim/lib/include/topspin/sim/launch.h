@@ -25,7 +25,10 @@ struct LaunchEvent {
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // m/s
   Eigen::Vector3d spin = Eigen::Vector3d::Zero();      // rad/s
   LaunchKind kind = LaunchKind::kBallMachine;
-  std::string label;
+  std::string label;       // for people: setting / drill stroke / dataset id
+  // The spin class an evaluator scores against: the ball machine's setting ("topspin_high"),
+  // "topspin" / "backspin" for a human's strokes and serves, "" for recorded states.
+  std::string spin_class;
 
   domain::BallState state() const {
     domain::BallState s;

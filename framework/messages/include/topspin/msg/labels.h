@@ -1,28 +1,13 @@
-// Message types of the "sim" plugin, and the conventions of the simulated world's streams.
+// Per-flight labels for evaluators: the simulator's ground truth of each flight (sim.FlightLabel,
+// published by sim/BallWorld) and the labels of recorded flights (eval.FlightLabel, published by
+// eval/CsvFlightSource). The sim, eval and vision plugins and their tests share them, so they live
+// here; the type names keep their plugin prefixes so recordings that hold them stay readable.
 //
-// sim.FlightLabel — the ground truth of one flight, for evaluators (published by sim/BallWorld
-// on its `labels` port when the flight ends). A flight is the ball's path between two strokes:
-// it starts at a launch (ball machine, human serve or rally stroke, recorded dataset state) or
-// at a racket hit of the robot, and ends at the next launch or racket hit or when the ball dies
-// (floor, left the scene, at rest on the table, timeout).
-//
-// Flight ids: sim/BallWorld numbers flights 1, 2, 3, ... over the run (the `flight` field of
-// its topspin.BallState truth, of sim/ObservationModel's topspin.BallObservation, of the
-// `flight` in every event detail, of topspin.StrokeOutcome and of this label), so an evaluator
-// joins predictions, observations and truth by it.
-//
-// The hitting plane: `plane_*` is where and when the ball crosses x = plane_x (moving toward
-// the robot, the first crossing of the flight). If the robot's racket touched the ball before
-// it got there, the crossing is computed from the ball just before that contact with the same
-// truth physics and no racket (`plane_counterfactual` = true): the state an estimator/predictor
-// should have predicted. `reaches_plane` = false when the ball never gets there (net, out,
-// flying away, died).
-//
-// Truth notes (topspin.BallState.note of sim/BallWorld's `truth` port; empty on grid samples):
-//   "launch:<kind>"     first sample of a launched flight; kind ball_machine | serve | rally_stroke
-//   "before:<event>"    the state just before a contact (bounce_robot_half, bounce_opponent_half,
-//   "after:<event>"     net_cord, net_body, racket_hit), then the state just after it, same stamp
-//   "end:<event>"       the last sample of a dead ball (floor, left_scene, ball_at_rest, timeout)
+// Flight ids: sim/BallWorld numbers flights 1, 2, 3, ... over the run (the `flight` field of its
+// topspin.BallState truth, of sim/ObservationModel's topspin.BallObservation, of every
+// topspin.WorldEvent, of topspin.StrokeOutcome and of sim.FlightLabel), so an evaluator joins
+// predictions, observations and truth by it. eval/CsvFlightSource stamps its own ids into its
+// observations and labels the same way.
 #pragma once
 
 #include <cstdint>
@@ -34,9 +19,20 @@
 #include "topspin/reflect.h"
 #include "topspin/time.h"
 
-namespace topspin::sim {
+namespace topspin::msg {
 
-struct FlightLabel {
+// sim.FlightLabel — the ground truth of one simulated flight. A flight is the ball's path
+// between two strokes: it starts at a launch (ball machine, human serve or rally stroke,
+// recorded dataset state) or at a racket hit of the robot, and ends at the next launch or
+// racket hit or when the ball dies (floor, left the scene, at rest on the table, timeout).
+//
+// The hitting plane: `plane_*` is where and when the ball crosses x = plane_x (moving toward
+// the robot, the first crossing of the flight). If the robot's racket touched the ball before
+// it got there, the crossing is computed from the ball just before that contact with the same
+// truth physics and no racket (`plane_counterfactual` = true): the state an estimator/predictor
+// should have predicted. `reaches_plane` = false when the ball never gets there (net, out,
+// flying away, died).
+struct SimFlightLabel {
   static constexpr std::string_view kTypeName = "sim.FlightLabel";
   static constexpr std::string_view kDoc =
       "Ground truth of one simulated flight: launcher and label, start state, first bounce, hitting-plane crossing.";
@@ -47,10 +43,10 @@ struct FlightLabel {
   // "ball_machine", "serve", "rally_stroke" (launches) or "robot" (the robot's racket hit).
   std::string kind;
   // The launcher's label ("ball_machine:topspin_high", "i_play:stroke2:backspin",
-  // "deepmind:rallies:1234"), or "robot:red" / "robot:black".
+  // "deepmind:rallies:1234"), or "robot:red" / "robot:black"; for people.
   std::string label;
-  // The spin class an evaluator scores against: the ball machine's setting ("topspin_high"),
-  // "topspin" / "backspin" for human strokes, "" otherwise.
+  // The spin class an evaluator scores against, from the launcher: the ball machine's setting
+  // ("topspin_high"), "topspin" / "backspin" for human strokes, "" otherwise.
   std::string spin_class;
   bool toward_robot = false;       // the flight started with v_x < 0
 
@@ -117,10 +113,29 @@ struct FlightLabel {
   }
 };
 
-// Note prefixes of the truth stream (see above).
-inline constexpr std::string_view kTruthNoteLaunch = "launch:";
-inline constexpr std::string_view kTruthNoteBefore = "before:";
-inline constexpr std::string_view kTruthNoteAfter = "after:";
-inline constexpr std::string_view kTruthNoteEnd = "end:";
+// eval.FlightLabel — per-flight labels of a recorded dataset (eval/CsvFlightSource): the flight
+// id the source stamps into its observations, the file it came from, the class label (a spin
+// setting, a dataset's set; from the index file or the parent folder), and the flight's first
+// and last stamps. The evaluator scores spin classification against `label`. Simulated flights
+// come with sim.FlightLabel instead, which also carries the true bounce and hitting-plane crossing.
+struct RecordedFlightLabel {
+  static constexpr std::string_view kTypeName = "eval.FlightLabel";
+  static constexpr std::string_view kDoc = "Label of one recorded flight: id, file, class label, time span.";
+  std::int64_t flight = -1;
+  std::string file;
+  std::string label;
+  std::int64_t samples = 0;
+  Time start_time;
+  Time end_time;
+  template <class Self, class V>
+  static void fields(Self& s, V& v) {
+    v("flight", s.flight);
+    v("file", s.file);
+    v("label", s.label);
+    v("samples", s.samples);
+    v("start_time", s.start_time, "ns");
+    v("end_time", s.end_time, "ns");
+  }
+};
 
-}  // namespace topspin::sim
+}  // namespace topspin::msg
