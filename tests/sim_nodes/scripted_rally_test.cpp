@@ -225,6 +225,53 @@ TEST(ScriptedRally, SameSeedSameRallyBitForBit) {
   }
 }
 
+// The worst distance between the scripted racket's predicted ball at the hit and the world's
+// label of that flight's plane crossing, over the flights both have.
+double worst_plan_error(int* compared) {
+  std::map<std::int64_t, Eigen::Vector3d> plane;
+  for (const Delivery* d : from("probe", "world.labels")) {
+    const auto& l = d->as<msg::SimFlightLabel>();
+    if (l.reaches_plane) plane[l.flight] = l.plane_position;
+  }
+  double worst = 0;
+  *compared = 0;
+  for (const Delivery* d : from("probe", "robot.plans")) {
+    const Json p = parse_detail(*d);
+    const auto it = plane.find(p["flight"].get<std::int64_t>());
+    if (it == plane.end()) continue;
+    const Json& x = p["ball_at_hit"]["position"];
+    worst = std::max(worst, (it->second - Eigen::Vector3d(x[0], x[1], x[2])).norm());
+    ++*compared;
+  }
+  return worst;
+}
+
+TEST(ScriptedRally, TheWorldsPhysicsReachTheScriptedRacketThroughItsConfig) {
+  // Physics far from the defaults: weaker gravity, linear lift, a livelier table.
+  const std::vector<std::string> physics = {"settings.duration=12", "nodes.world.params.gravity=9.0",
+                                            "nodes.world.params.lift_model=linear",
+                                            "nodes.world.params.table_restitution=0.97",
+                                            "nodes.world.params.table_friction=0.35"};
+  const RunResult r = bench().run_file_with(kRally, with_tmp(physics, "physics"), probe_everything());
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_TRUE(r.summary["robot"]["world_config"].get<bool>());
+  int compared = 0;
+  const double with_config = worst_plan_error(&compared);
+  EXPECT_GE(compared, 5);
+  EXPECT_LT(with_config, 1e-3);  // the same physics: two integrations agree to below a millimetre
+  // Without the config edge the racket predicts with its default physics, and misses the flight.
+  auto no_config = physics;
+  no_config.push_back("edges.config_to_robot=~");
+  const RunResult d = bench().run_file_with(kRally, with_tmp(no_config, "no_config"), probe_everything());
+  ASSERT_TRUE(d.ok) << d.error;
+  EXPECT_FALSE(d.summary["robot"]["world_config"].get<bool>());
+  const double without = worst_plan_error(&compared);
+  EXPECT_GE(compared, 1);
+  EXPECT_GT(without, 0.01);
+  std::cout << "plan vs label at the plane: " << 1e3 * with_config << " mm with the config, " << 1e3 * without
+            << " mm without\n";
+}
+
 TEST(ScriptedRally, XPlayGoalsAlternate) {
   const RunResult r = bench().run_file_with(kRally, with_tmp({"settings.duration=15", "nodes.world.params.drill=x_play"}, "xplay"),
                                     probe_everything());
