@@ -151,7 +151,8 @@ class CameraNode final : public Node {
     const vr::RenderOptions r;
     const domain::RobotModelOptions robot = domain::kr6r900sixx_default_options();
     const Eigen::Vector3d base = robot.table_from_base.translation();
-    NodeSpec s = NodeSpec("sim/Camera",
+    // The parameters both camera nodes have first (CameraStream, camera_node_common.h), then this one's.
+    NodeSpec s = add_params<CameraStream>(NodeSpec("sim/Camera",
                     "One rendered camera of the lab (Embree): ball with motion blur, robot, player's arm, noise, "
                     "optional Bayer; frames stamped at mid-exposure.")
         .input(kTruth)
@@ -159,27 +160,7 @@ class CameraNode final : public Node {
         .input(kRacket)
         .output(kFrames)
         .output(kTruthPixels)
-        .output(kTiming)
-        .param(ParamSpec::text("camera", "cam0").doc("Camera id in the calibration file."))
-        .param(ParamSpec::path("rig", "")
-                   .doc("Calibration YAML (docs/calibration-format.md); empty = the built-in default lab rig "
-                        "(the same as graphs/vision_rig.yaml)."))
-        .param(ParamSpec::real("start_time", 0.0).unit("s").range(0, 1e6).doc("Exposure start of frame 0."))
-        .param(ParamSpec::integer("frames", 0).min(0).doc("Frames to render; 0 = until the run ends."))
-        .param(ParamSpec::real("latency", 0.004)
-                   .unit("s")
-                   .range(0, 1)
-                   .doc("A frame is published no earlier than this after the end of its exposure (readout, transfer)."))
-        .param(ParamSpec::real("truth_wait", 0.003)
-                   .unit("s")
-                   .range(0, 1)
-                   .doc("With no ball in play, wait this long after the exposure for a launch to be reported "
-                        "(longer than the world's update period)."))
-        .param(ParamSpec::real("input_timeout", 0.1)
-                   .unit("s")
-                   .range(0, 10)
-                   .doc("Render at the latest this long after the exposure even if truth or robot states covering "
-                        "it have not arrived (counted as late frames)."))
+        .output(kTiming))
         .param(ParamSpec::boolean("bayer", false).doc("Publish the RGGB Bayer mosaic (bayer_rggb8) instead of bgr8."))
         .param(ParamSpec::boolean("noise", true).doc("Add sensor noise (seeded by the node's seed, camera and frame)."))
         .param(ParamSpec::real("read_noise_dn", 1.5).unit("DN").range(0, 7).doc("Noise standard deviation at black."))
@@ -259,15 +240,16 @@ class CameraNode final : public Node {
 
   void configure(NodeContext& ctx) override {
     const Params& p = ctx.params();
-    camera_ = camera_from_rig(p.text("rig"), p.text("camera"));
+    const CameraStream stream = params_as<CameraStream>(p);
+    camera_ = camera_from_rig(stream.rig, stream.camera);
     if (p.boolean("logo")) logo_ = domain_params::ball_logo_from_params(p, ctx.name());
     skip_without_ball_ = p.text("frames_without_ball") == "skip";
-    clock_ = FrameClock{p.real("start_time"), camera_.fps, camera_.exposure_s};
-    max_frames_ = p.integer("frames");
+    clock_ = FrameClock{stream.start_time, camera_.fps, camera_.exposure_s};
+    max_frames_ = stream.frames;
     max_queue_ = static_cast<std::size_t>(p.integer("realtime_max_queue"));
-    latency_ = Duration::seconds(p.real("latency"));
-    truth_wait_ = Duration::seconds(p.real("truth_wait"));
-    input_timeout_ = Duration::seconds(p.real("input_timeout"));
+    latency_ = Duration::seconds(stream.latency);
+    truth_wait_ = Duration::seconds(stream.truth_wait);
+    input_timeout_ = Duration::seconds(stream.input_timeout);
     truth_min_visible_ = p.real("truth_min_visible");
     ball_radius_ = p.real("ball_radius");
     if (ctx.connected(kRobotState.name) && ctx.connected(kRacket.name)) {

@@ -51,31 +51,13 @@ class PixelCameraNode final : public Node {
  public:
   static NodeSpec spec() {
     const vr::PixelCameraOptions d;
-    return NodeSpec("sim/PixelCamera",
+    // The parameters both camera nodes have first (CameraStream, camera_node_common.h), then this one's.
+    return add_params<CameraStream>(NodeSpec("sim/PixelCamera",
                     "True ball centre projected with pixel noise, misses and false detections -> BallDetection "
                     "(no rendering, no image processing).")
         .input(kTruth)
         .output(kDetections)
-        .output(kTruthPixels)
-        .param(ParamSpec::text("camera", "cam0").doc("Camera id in the calibration file."))
-        .param(ParamSpec::path("rig", "")
-                   .doc("Calibration YAML (docs/calibration-format.md); empty = the built-in default lab rig "
-                        "(the same as graphs/vision_rig.yaml)."))
-        .param(ParamSpec::real("start_time", 0.0).unit("s").range(0, 1e6).doc("Exposure start of frame 0."))
-        .param(ParamSpec::integer("frames", 0).min(0).doc("Frames to produce; 0 = until the run ends."))
-        .param(ParamSpec::real("latency", 0.004)
-                   .unit("s")
-                   .range(0, 1)
-                   .doc("A detection is published this long after the end of its exposure (or when its truth is "
-                        "complete, if later)."))
-        .param(ParamSpec::real("truth_wait", 0.003)
-                   .unit("s")
-                   .range(0, 1)
-                   .doc("With no ball in play, wait this long after the exposure for a launch to be reported."))
-        .param(ParamSpec::real("input_timeout", 0.1)
-                   .unit("s")
-                   .range(0, 10)
-                   .doc("Decide at the latest this long after the exposure even without truth covering it."))
+        .output(kTruthPixels))
         .param(ParamSpec::real("pixel_noise_sigma", d.pixel_noise_sigma_px)
                    .unit("px")
                    .range(0, 100)
@@ -98,12 +80,13 @@ class PixelCameraNode final : public Node {
 
   void configure(NodeContext& ctx) override {
     const Params& p = ctx.params();
-    const domain::CameraModel cam = camera_from_rig(p.text("rig"), p.text("camera"));
-    clock_ = FrameClock{p.real("start_time"), cam.fps, cam.exposure_s};
-    max_frames_ = p.integer("frames");
-    latency_ = Duration::seconds(p.real("latency"));
-    truth_wait_ = Duration::seconds(p.real("truth_wait"));
-    input_timeout_ = Duration::seconds(p.real("input_timeout"));
+    const CameraStream stream = params_as<CameraStream>(p);
+    const domain::CameraModel cam = camera_from_rig(stream.rig, stream.camera);
+    clock_ = FrameClock{stream.start_time, cam.fps, cam.exposure_s};
+    max_frames_ = stream.frames;
+    latency_ = Duration::seconds(stream.latency);
+    truth_wait_ = Duration::seconds(stream.truth_wait);
+    input_timeout_ = Duration::seconds(stream.input_timeout);
     ball_radius_ = p.real("ball_radius");
     table_occludes_ = p.boolean("table_occludes");
     vr::PixelCameraOptions o;
