@@ -10,12 +10,8 @@ NodeSpec EstimatorNode::base_spec(std::string type, std::string summary) {
   s.input(kObservations).input(kSpin).output(kState).output(kTiming);
   s.param(ParamSpec::reals("default_spin", {0.0, 0.0, 0.0}).size(3).unit("rad/s").range(-2000, 2000)
               .doc("Spin input when no valid spin estimate of the current flight has arrived (table frame; topspin "
-                   "on an incoming ball has w_y < 0)."))
-      .param(ParamSpec::real("min_spin_confidence", 0.0).range(0, 1)
-                 .doc("Smallest confidence of a SpinEstimate for it to be used."))
-      .param(ParamSpec::real("max_spin", kDefaultMaxSpin).unit("rad/s").range(1, 1e5)
-                 .doc("Plausibility bound: a SpinEstimate with a larger |w| is ignored (counted as "
-                      "implausible_spin_inputs)."));
+                   "on an incoming ball has w_y < 0)."));
+  add_params<SpinInputFilter>(s);
   add_segmenter_params(s);
   s.doc(
       "Same ports for every estimator: switch estimators by changing `type:` only. One state per observation "
@@ -35,8 +31,9 @@ void EstimatorNode::configure(NodeContext& ctx) {
   }
   const auto& ds = p.reals("default_spin");
   default_spin_ = Eigen::Vector3d(ds[0], ds[1], ds[2]);
-  min_spin_confidence_ = p.real("min_spin_confidence");
-  max_spin_ = p.real("max_spin");
+  const SpinInputFilter spin_filter = params_as<SpinInputFilter>(p);
+  min_spin_confidence_ = spin_filter.min_confidence;
+  max_spin_ = spin_filter.max_spin;
   estimator_->set_spin(default_spin_);
   ctx.on(kObservations, [this, &ctx](const msg::BallObservation& o, Time stamp) { on_observation(ctx, o, stamp); });
   ctx.on(kSpin, [this](const msg::SpinEstimate& s, Time stamp) {

@@ -7,34 +7,9 @@
 
 namespace topspin::estimation::nodes {
 
-void add_physics_params(NodeSpec& spec) {
-  const domain::BallPhysicsOptions d;
-  spec.param(ParamSpec::real("mass", d.mass).unit("kg").range(1e-4, 0.1).doc("Ball mass m (eq. 3.2-3.3). Default 2.7 g."))
-      .param(ParamSpec::real("gravity", d.gravity).unit("m/s^2").range(0, 20).doc("Gravitational acceleration g along -z."))
-      .param(ParamSpec::real("drag_coefficient", d.drag_coefficient).range(0, 2).doc("Drag coefficient C_D (eq. 3.2)."))
-      .param(ParamSpec::real("air_density", d.air_density).unit("kg/m^3").range(0.5, 2).doc("Air density rho_a."))
-      .param(ParamSpec::real("lift_coefficient", d.lift_coefficient).range(0, 2).doc("Magnus (lift) coefficient C_M (eq. 3.3)."))
-      .param(ParamSpec::real("radius", d.radius).unit("m").range(0.005, 0.05)
-                 .doc("Ball radius r; also the ball-centre height above the table at contact."))
-      .param(ParamSpec::real("k_d", 0.0).unit("1/m").range(0, 10)
-                 .doc("Drag factor k_D of eq. 3.1; 0 = derived from C_D, rho_a, r, m (0.1201 with the defaults)."))
-      .param(ParamSpec::real("k_m", 0.0).range(0, 1)
-                 .doc("Magnus factor k_M of eq. 3.1; 0 = derived from C_M, rho_a, r, m (3.602e-3 with the defaults). "
-                      "A calibrated value goes here; spin source and predictor must use the same k_M."));
-}
+void add_physics_params(NodeSpec& spec) { domain_params::add_ball_physics_params(spec); }
 
-domain::BallPhysicsOptions physics_from_params(const Params& p) {
-  domain::BallPhysicsOptions o;
-  o.mass = p.real("mass");
-  o.gravity = p.real("gravity");
-  o.drag_coefficient = p.real("drag_coefficient");
-  o.air_density = p.real("air_density");
-  o.lift_coefficient = p.real("lift_coefficient");
-  o.radius = p.real("radius");
-  if (p.real("k_d") > 0) o.k_d_override = p.real("k_d");
-  if (p.real("k_m") > 0) o.k_m_override = p.real("k_m");
-  return o;
-}
+domain::BallPhysicsOptions physics_from_params(const Params& p) { return domain_params::ball_physics_from_params(p); }
 
 domain::BallFlightModel model_from_params(const Params& p, const std::string& node) {
   try {

@@ -5,7 +5,8 @@
 //
 // Parameter groups (every name, unit, default and range is in the NodeSpec, `topspin describe`):
 //   physics    mass, gravity, drag_coefficient, air_density, lift_coefficient, radius, k_d, k_m
-//              (k_d / k_m = 0: derived from the coefficients, eqs. 3.2-3.3; > 0: a calibrated
+//              (one definition for every flight model: domain_params/ball_physics_params.h;
+//              k_d / k_m = 0: derived from the coefficients, eqs. 3.2-3.3; > 0: a calibrated
 //              value). The MagnusSpin node and the Predictor must use the same k_m so that the
 //              scaling cancels (Appendix B IV); the spin node sets its k_m in every
 //              SpinEstimate (fitted_k_m), and every consumer of spin rescales a spin fitted
@@ -31,6 +32,7 @@
 #include <topspin/histogram.h>
 #include <topspin/messages.h>
 #include <topspin/node.h>
+#include <topspin/domain_params/ball_physics_params.h>
 #include <topspin/domain_params/table_params.h>
 
 #include "topspin/domain/ball_flight_id.h"
@@ -84,6 +86,22 @@ Eigen::Vector3d spin_for_model(const msg::SpinEstimate& s, double model_k_m, boo
 // ---- plausibility ---------------------------------------------------------------------------
 // Bound on |w| [rad/s] of any spin used or published (the max_spin parameters): a table-tennis
 // ball rarely exceeds ~150 rev/s = 940 rad/s. Larger values are fit or prediction failures.
+// Which SpinEstimates on a spin input are used (the estimators and the Predictor): confident
+// enough and plausible. Declared once for both (add_params<SpinInputFilter>).
+struct SpinInputFilter {
+  double min_confidence = 0.0;
+  double max_spin = kDefaultMaxSpin;
+  template <class Self, class V>
+  static void params(Self& o, V& v) {
+    v("min_spin_confidence", o.min_confidence).range(0, 1).doc("Smallest confidence of a SpinEstimate on the spin input for it to be used.");
+    v("max_spin", o.max_spin)
+        .unit("rad/s")
+        .range(1, 1e5)
+        .doc("Plausibility bound on |w|: a SpinEstimate with a larger |w| is ignored (counted as implausible_spin_inputs); "
+             "the Predictor also replaces a larger state spin by zero and publishes a prediction whose hitting spin "
+             "exceeds it as no_estimate.");
+  }
+};
 inline constexpr double kDefaultMaxSpin = 1000.0;
 // True when w is finite and |w| <= max_spin.
 inline bool plausible_spin(const Eigen::Vector3d& w, double max_spin) { return w.allFinite() && w.norm() <= max_spin; }

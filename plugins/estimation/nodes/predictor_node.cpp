@@ -58,13 +58,9 @@ class PredictorNode final : public Node {
         .param(ParamSpec::real("min_approach_speed", d.min_approach_speed).unit("m/s").range(0, 10)
                    .doc("Smallest speed toward the plane for the ball to count as approaching."))
         .param(ParamSpec::real("sample_interval", 0.01).unit("s").range(0, 1)
-                   .doc("Spacing of the published trajectory samples; 0 = no samples (bounce and hit only)."))
-        .param(ParamSpec::real("min_spin_confidence", 0.0).range(0, 1)
-                   .doc("Smallest confidence of a SpinEstimate on the spin input for it to be used."))
-        .param(ParamSpec::real("max_spin", kDefaultMaxSpin).unit("rad/s").range(1, 1e5)
-                   .doc("Plausibility bound on |w|: a spin input above it is ignored, a state spin above it is replaced "
-                        "by zero, and a prediction whose hitting spin exceeds it is published as no_estimate."))
-        .param(ParamSpec::real("max_speed", 50.0).unit("m/s").range(1, 1e5)
+                   .doc("Spacing of the published trajectory samples; 0 = no samples (bounce and hit only)."));
+    add_params<SpinInputFilter>(s);
+    s.param(ParamSpec::real("max_speed", 50.0).unit("m/s").range(1, 1e5)
                    .doc("Plausibility bound on the predicted hitting speed: above it the prediction is no_estimate."))
         .param(ParamSpec::real("min_bounce_speed", d.min_bounce_speed).unit("m/s").range(0, 10)
                    .doc("A table contact slower than this (|v_z|) ends the prediction: the ball rolls (timeout, note "
@@ -91,11 +87,12 @@ class PredictorNode final : public Node {
     opts_.min_approach_speed = p.real("min_approach_speed");
     opts_.min_bounce_speed = p.real("min_bounce_speed");
     opts_.max_contacts = static_cast<int>(p.integer("max_contacts"));
-    max_spin_ = p.real("max_spin");
+    const SpinInputFilter spin_filter = params_as<SpinInputFilter>(p);
+    max_spin_ = spin_filter.max_spin;
     max_speed_ = p.real("max_speed");
     sample_interval_ = p.real("sample_interval");
     opts_.record_samples = sample_interval_ > 0;
-    min_conf_ = p.real("min_spin_confidence");
+    min_conf_ = spin_filter.min_confidence;
     bounce_model_ = bounce_model_from_params(p, model_->radius(), ctx.name());
     opts_.bounce = bounce_model_.linear;  // every contact but the friction model's robot-half one
     detect_ = p.real("bounce_detect_speed");
