@@ -126,7 +126,7 @@ inline std::optional<StrokeResult> extrapolated_out(const msg::StrokeOutcome& o,
 }
 
 // Goal pairs from the flat parameter list `goals` [x0, y0, x1, y1, ...], each on the opponent's
-// half; the nodes that read one check it as a rule of their spec (add_goals_rule).
+// half; each node that reads one runs it as a rule of its spec, so validation refuses bad goals.
 inline std::vector<GoalVector> goals_from_param(const std::vector<double>& flat) {
   if (flat.empty() || flat.size() % 2 != 0)
     throw std::invalid_argument("parameter 'goals' must hold pairs x, y (got " + std::to_string(flat.size()) +

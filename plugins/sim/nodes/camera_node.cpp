@@ -1,4 +1,4 @@
-// sim/Camera — one rendered camera of the lab (issue 4 item 2): the Embree renderer of
+// sim/Camera — one rendered camera of the lab: the Embree renderer of
 // plugins/vision/render (camera_renderer.h) driven by sim/BallWorld's truth.
 //
 //   consumes  truth        : topspin.BallState    optional: sim/BallWorld.truth (1 kHz + contact
@@ -235,6 +235,15 @@ class CameraNode final : public Node {
              "and published latency after it (in real time: when rendered, not earlier). See docs/vision-nodes.md.");
     domain_params::add_ball_logo_params(s);
     domain_params::add_table_params(s, /*surface_z_supported=*/false);  // the rendered table and net
+    s.rule([](const RuleContext& c) {
+      if (c.connected(kRobotState.name) && c.connected(kRacket.name))
+        throw std::invalid_argument("connect either robot_state or racket, not both");
+    });
+    s.rule([](const Params& p) {
+      const auto& n = p.reals("player_racket_normal");
+      if (Eigen::Vector3d(n[0], n[1], n[2]).norm() < 1e-6)
+        throw std::invalid_argument("parameter 'player_racket_normal' must not be zero");
+    });
     return s;
   }
 
@@ -252,9 +261,6 @@ class CameraNode final : public Node {
     input_timeout_ = Duration::seconds(stream.input_timeout);
     truth_min_visible_ = p.real("truth_min_visible");
     ball_radius_ = p.real("ball_radius");
-    if (ctx.connected(kRobotState.name) && ctx.connected(kRacket.name)) {
-      throw std::invalid_argument("connect either robot_state or racket, not both");
-    }
     truth_connected_ = ctx.connected(kTruth.name);
     robot_connected_ = ctx.connected(kRobotState.name) || ctx.connected(kRacket.name);
     draw_arm_ = p.text("robot") == "model" && !ctx.connected(kRacket.name);
@@ -276,8 +282,7 @@ class CameraNode final : public Node {
     player_amplitude_ = v3("player_swing_amplitude");
     player_period_ = p.real("player_swing_period");
     player_normal_ = v3("player_racket_normal");
-    if (player_normal_.norm() < 1e-6) throw std::invalid_argument("parameter 'player_racket_normal' must not be zero");
-    player_normal_.normalize();
+    player_normal_.normalize();  // not zero: a rule of the spec
 
     vr::LabOptions lab;
     {
