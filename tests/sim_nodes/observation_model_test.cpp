@@ -231,10 +231,9 @@ TEST(ObservationModelBadInput, NonFiniteAndOutOfRangeParametersAreRefusedAtValid
   for (const auto& [override_text, expected] :
        std::vector<std::pair<std::string, std::string>>{{"nodes.observe.params.hand_offset_max=0.01", "hand_offset_max"},
                                                         {"nodes.observe.params.visible_max=[3.6, -2.0, 2.5]", "visible_min"}}) {
-    const RunResult r = bench().run_text(kGraph, {override_text});
-    EXPECT_FALSE(r.ok);
-    EXPECT_EQ(r.failed_node, "observe");
-    EXPECT_NE(r.error.find(expected), std::string::npos) << r.error;
+    const std::string err = bench().validation_error(kGraph, {override_text});  // a rule of the spec
+    EXPECT_NE(err.find(expected), std::string::npos) << override_text << "\n" << err;
+    EXPECT_NE(err.find("node 'observe' (sim/ObservationModel): "), std::string::npos) << err;
   }
 }
 
