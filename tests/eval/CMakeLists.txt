@@ -5,7 +5,7 @@
 topspin_add_test(eval_lib_test
   SOURCES csv_reader_test.cpp evaluation_test.cpp logo_evaluation_test.cpp fuzz_regression_test.cpp spin_benefit_test.cpp
           ${PROJECT_SOURCE_DIR}/tests/fuzz/fuzz_csv_flight.cpp
-  LIBRARIES topspin_eval_lib topspin_friction_bounce
+  LIBRARIES topspin_eval_lib
   LABELS eval)
 topspin_add_test(eval_nodes_test
   SOURCES eval_nodes_test.cpp

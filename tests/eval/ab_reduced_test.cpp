@@ -1,4 +1,4 @@
-// The reduced A/B run (issue 3 item 7): graphs/estimators_ab.yaml itself — nine simulated
+// The reduced A/B run: graphs/estimators_ab.yaml itself — nine simulated
 // ball-machine settings through the observation model (2 mm noise), one stream into the outlier
 // filter, the Magnus spin fit and the four estimators with and without spin, the evaluator —
 // with 2 balls per setting instead of 50, asserting that the numbers stay within bounds set

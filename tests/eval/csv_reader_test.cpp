@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "topspin/eval/csv_flight_reader.h"
-#include "topspin/eval/csv_table.h"
+#include "topspin/domain/csv_table.h"
 
 namespace topspin::eval {
 namespace {
@@ -23,7 +23,7 @@ std::string error_of(const std::string& text, const CsvFlightFormat& f = {}) {
 
 TEST(CsvTable, QuotingLineEndsCommentsAndLineNumbers) {
   const std::string text = "\xEF\xBB\xBF# a comment\r\na, b ,\"c,d\"\r\n\r\n1,\"x\"\"y\",\"multi\nline\"\n  # indented comment\n2,,3";
-  const auto rows = parse_csv(text, "t.csv");
+  const auto rows = domain::parse_csv(text, "t.csv");
   ASSERT_EQ(rows.size(), 3u);
   EXPECT_EQ(rows[0].line, 2);
   EXPECT_EQ(rows[0].fields, (std::vector<std::string>{"a", "b", "c,d"}));
@@ -31,15 +31,15 @@ TEST(CsvTable, QuotingLineEndsCommentsAndLineNumbers) {
   EXPECT_EQ(rows[1].fields, (std::vector<std::string>{"1", "x\"y", "multi\nline"}));
   EXPECT_EQ(rows[2].line, 7);  // the quoted line break counts
   EXPECT_EQ(rows[2].fields, (std::vector<std::string>{"2", "", "3"}));
-  EXPECT_EQ(parse_csv("a;b\t;c", "s.csv", ';')[0].fields, (std::vector<std::string>{"a", "b", "c"}));
-  EXPECT_EQ(parse_csv("a\t b\t", "t.tsv", '\t')[0].fields, (std::vector<std::string>{"a", "b", ""}));
+  EXPECT_EQ(domain::parse_csv("a;b\t;c", "s.csv", ';')[0].fields, (std::vector<std::string>{"a", "b", "c"}));
+  EXPECT_EQ(domain::parse_csv("a\t b\t", "t.tsv", '\t')[0].fields, (std::vector<std::string>{"a", "b", ""}));
 }
 
 TEST(CsvTable, MalformedTextNamesFileAndLine) {
   auto err = [](const std::string& t) {
     try {
-      (void)parse_csv(t, "bad.csv");
-    } catch (const CsvError& e) {
+      (void)domain::parse_csv(t, "bad.csv");
+    } catch (const domain::CsvError& e) {
       return std::string(e.what());
     }
     return std::string();
@@ -51,16 +51,16 @@ TEST(CsvTable, MalformedTextNamesFileAndLine) {
 }
 
 TEST(CsvTable, StrictNumbers) {
-  EXPECT_EQ(parse_number(" 1.5 "), 1.5);
-  EXPECT_EQ(parse_number("+2e-3"), 2e-3);
-  EXPECT_EQ(parse_number("-7"), -7.0);
-  EXPECT_FALSE(parse_number(""));
-  EXPECT_FALSE(parse_number("1.5x"));
-  EXPECT_FALSE(parse_number("1,5"));
-  EXPECT_FALSE(parse_number("0x10"));
-  EXPECT_FALSE(parse_number("1e999"));  // out of range
-  EXPECT_TRUE(std::isnan(*parse_number("nan")));
-  EXPECT_TRUE(std::isinf(*parse_number("-inf")));
+  EXPECT_EQ(domain::parse_number(" 1.5 "), 1.5);
+  EXPECT_EQ(domain::parse_number("+2e-3"), 2e-3);
+  EXPECT_EQ(domain::parse_number("-7"), -7.0);
+  EXPECT_FALSE(domain::parse_number(""));
+  EXPECT_FALSE(domain::parse_number("1.5x"));
+  EXPECT_FALSE(domain::parse_number("1,5"));
+  EXPECT_FALSE(domain::parse_number("0x10"));
+  EXPECT_FALSE(domain::parse_number("1e999"));  // out of range
+  EXPECT_TRUE(std::isnan(*domain::parse_number("nan")));
+  EXPECT_TRUE(std::isinf(*domain::parse_number("-inf")));
 }
 
 TEST(CsvFlightReader, UnitsColumnsAndTheMpiFrame) {
@@ -131,7 +131,7 @@ TEST(CsvFlightReader, EmptyAndMalformedFilesNameFileAndLine) {
   bad = {};
   bad.header = false;
   EXPECT_NE(error_of("0,1,2,3\n", bad).find("0-based index, not 't'"), std::string::npos);
-  EXPECT_THROW((void)read_flight_csv("/nonexistent/flight.csv", {}), CsvError);
+  EXPECT_THROW((void)read_flight_csv("/nonexistent/flight.csv", {}), domain::CsvError);
 }
 
 }  // namespace

@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "topspin/domain/ball_physics.h"
-#include "topspin/estimation/friction_bounce.h"
+#include "topspin/domain/friction_bounce.h"
 #include "topspin/eval/flight_truth.h"
 #include "topspin/eval/model_calibration.h"
 #include "topspin/eval/prediction_evaluation.h"
@@ -283,7 +283,7 @@ TEST(ModelCalibration, RecoversTheFlightModelAndBothBounceModels) {
   bo.spin_keep_x = 0.5;
   bo.spin_keep_y = 0.7;
   bo.spin_keep_z = 0.95;
-  estimation::FrictionBounceOptions fo;
+  domain::FrictionBounceOptions fo;
   fo.friction = 0.22;
   fo.restitution = 0.95;
   fo.restitution_slope = 0.01;
@@ -296,7 +296,7 @@ TEST(ModelCalibration, RecoversTheFlightModelAndBothBounceModels) {
     b.spin = Eigen::Vector3d(30 * u(rng), 150 * u(rng), 100 * u(rng));
     const domain::BallState a = domain::apply_bounce(b, bo);
     linear.push_back({b.velocity, a.velocity, b.spin, a.spin});
-    const auto fb = estimation::friction_bounce(b, fo);
+    const auto fb = domain::friction_bounce(b, fo);
     friction.push_back({b.velocity, fb.after.velocity, b.spin, fb.after.spin});
   }
   const BounceModelFit bm = fit_bounce_model(linear);
@@ -323,24 +323,24 @@ TEST(ModelCalibration, RecoversTheFlightModelAndBothBounceModels) {
 }
 
 TEST(FrictionBounce, SlidingAndRollingRegimes) {
-  estimation::FrictionBounceOptions o;  // mu 0.25, e 0.93
+  domain::FrictionBounceOptions o;  // mu 0.25, e 0.93
   domain::BallState b;
   b.velocity = Eigen::Vector3d(-5.0, 0.0, -2.0);
   // No spin: slip 5 m/s; gripping would need an impulse of 0.4 * 5 = 2 > mu p = 0.25 * 1.93 * 2:
   // the ball slides and loses mu (1 + e)|vz| = 0.965 m/s, and picks up topspin (w_y < 0).
-  auto r = estimation::friction_bounce(b, o);
+  auto r = domain::friction_bounce(b, o);
   EXPECT_TRUE(r.sliding);
   EXPECT_NEAR(r.after.velocity.x(), -5.0 + 0.965, 1e-12);
   EXPECT_NEAR(r.after.velocity.z(), 1.86, 1e-12);
   EXPECT_NEAR(r.after.spin.y(), -0.965 / (2.0 / 3.0 * 0.02), 1e-9);
   // Strong topspin (contact point nearly at rest): the ball rolls off with v_x - r w_y = 0.
   b.spin = Eigen::Vector3d(0, -200.0, 0);
-  r = estimation::friction_bounce(b, o);
+  r = domain::friction_bounce(b, o);
   EXPECT_FALSE(r.sliding);
   EXPECT_NEAR(r.after.velocity.x() - 0.02 * r.after.spin.y(), 0.0, 1e-12);
   // Not approaching the table: unchanged.
   b.velocity.z() = 1.0;
-  r = estimation::friction_bounce(b, o);
+  r = domain::friction_bounce(b, o);
   EXPECT_EQ(r.after.velocity, b.velocity);
   o.friction = -1;
   EXPECT_THROW(o.validate(), std::invalid_argument);

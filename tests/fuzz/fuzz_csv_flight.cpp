@@ -10,7 +10,7 @@
 #include <string>
 
 #include "topspin/eval/csv_flight_reader.h"
-#include "topspin/eval/csv_table.h"
+#include "topspin/domain/csv_table.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace topspin::eval;
@@ -34,10 +34,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (mode & 32) f = mpi_flight_format();
   if (mode & 64) f.comment_prefix = "";
   try {
-    const auto rows = parse_csv(text, "fuzz.csv", f.delimiter, f.comment_prefix);
+    const auto rows = topspin::domain::parse_csv(text, "fuzz.csv", f.delimiter, f.comment_prefix);
     for (const auto& r : rows)
       if (r.line < 1) std::abort();
-  } catch (const CsvError&) {
+  } catch (const topspin::domain::CsvError&) {
   }
   try {
     const CsvFlight flight = parse_flight_csv(text, "fuzz.csv", f);
@@ -47,7 +47,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       if (!std::isfinite(s.t) || !s.position.allFinite()) std::abort();
       if (i > 0 && !(s.t > flight.samples[i - 1].t)) std::abort();
     }
-  } catch (const CsvError& e) {
+  } catch (const topspin::domain::CsvError& e) {
     if (std::string(e.what()).rfind("fuzz.csv:", 0) != 0) std::abort();  // must name the file and line
   } catch (const std::invalid_argument&) {
   }

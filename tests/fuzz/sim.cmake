@@ -15,6 +15,7 @@ topspin_add_fuzzer(fuzz_sim_world
   SOURCES ${PROJECT_SOURCE_DIR}/tests/fuzz/fuzz_sim_world.cpp
           ${_sim_dir}/src/truth_physics.cpp
           ${_sim_dir}/src/contact.cpp
+          ${PROJECT_SOURCE_DIR}/plugins/domain/src/surface_contact.cpp
           ${_sim_dir}/src/racket.cpp
           ${_sim_dir}/src/scene.cpp
           ${_sim_dir}/src/events.cpp

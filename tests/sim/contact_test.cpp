@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "topspin/sim/contact.h"
+#include "topspin/sim/truth_physics.h"
 
 namespace topspin::sim {
 namespace {

@@ -1,5 +1,7 @@
 #include "topspin/domain/racket_rebound.h"
 
+#include "topspin/domain/surface_contact.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -25,32 +27,23 @@ void RacketReboundOptions::validate() const {
 std::optional<RacketRebound> racket_rebound(const BallState& before, const Eigen::Vector3d& face_normal,
                                             const Eigen::Vector3d& racket_velocity,
                                             const RacketReboundOptions& o) {
-  if (!before.is_finite() || !face_normal.allFinite() || !racket_velocity.allFinite()) return std::nullopt;
-  const double length = face_normal.norm();
-  if (!(length > 1e-12)) return std::nullopt;
-  const Eigen::Vector3d n = face_normal / length;
-
+  if (!before.is_finite()) return std::nullopt;
+  ContactMaterial rubber;
+  rubber.restitution = o.restitution;
+  rubber.restitution_slope = o.restitution_slope;
+  rubber.min_restitution = o.min_restitution;
+  rubber.friction = o.friction;
+  rubber.tangential_restitution = o.tangential_restitution;
+  // Per unit mass: the impulses are the velocity changes.
+  const BallProperties ball{1.0, o.radius, o.inertia_factor};
+  const auto contact = resolve_contact(ball, rubber, before.velocity, before.spin, face_normal, racket_velocity);
+  if (!contact) return std::nullopt;
   RacketRebound out;
   out.after = before;
-  const Eigen::Vector3d u = before.velocity - racket_velocity;
-  const double u_n = u.dot(n);
-  if (u_n >= 0) return out;
-  out.impact = true;
-
-  const double e = std::clamp(o.restitution - o.restitution_slope * (-u_n), o.min_restitution, 1.0);
-  const double p = (1 + e) * (-u_n);
-  const Eigen::Vector3d lever = -o.radius * n;  // ball centre -> contact point
-  const Eigen::Vector3d slip = u + before.spin.cross(lever);
-  const Eigen::Vector3d slip_t = slip - slip.dot(n) * n;
-  const double k = o.inertia_factor;
-  Eigen::Vector3d j = -(1 + o.tangential_restitution) * k / (1 + k) * slip_t;
-  const double slip_speed = slip_t.norm();
-  if (j.norm() > o.friction * p && slip_speed > 1e-12) {
-    j = -o.friction * p * slip_t / slip_speed;
-    out.sliding = true;
-  }
-  out.after.velocity = before.velocity + p * n + j;
-  out.after.spin = before.spin + lever.cross(j) / (k * o.radius * o.radius);
+  out.after.velocity = contact->velocity;
+  out.after.spin = contact->spin;
+  out.impact = contact->regime != ContactRegime::kSeparating;
+  out.sliding = contact->regime == ContactRegime::kSliding;
   return out;
 }
 

@@ -26,6 +26,6 @@ target_include_directories(topspin_policy_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_include_directories(topspin_policy_lib SYSTEM PRIVATE /usr/include/torch/csrc/api/include)
 target_link_libraries(topspin_policy_lib
   PUBLIC topspin_domain Eigen3::Eigen Threads::Threads
-  PRIVATE topspin_eval_lib torch torch_cpu c10 nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE torch torch_cpu c10 nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_options(topspin_policy_lib PRIVATE -Wall -Wextra
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wno-deprecated-enum-enum-conversion>)

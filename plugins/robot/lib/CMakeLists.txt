@@ -4,9 +4,9 @@
 #   - collision and workspace checks of arm and racket against table, net and floor
 #   - the motion-planning core (ready pose -> stroke -> return to ready, every 4 ms)
 #   - run_otg_command, the `topspin otg` subcommand as a library call (JSON lines)
-#   - the racket frames (message vs tool), and robot_model_params.h: the robot model as node
-#     parameters (header-only; the one header that needs the framework, for nodes)
-# See docs/otg.md. The robot model (kinematics, limits) is in the domain library.
+#   - the racket frames (message vs tool)
+# See docs/otg.md. The robot model (kinematics, limits) is in the domain library, its node
+# parameters in topspin/domain_params/robot_model_params.h.
 add_library(topspin_robot_lib STATIC
   src/otg_axis.cpp
   src/otg.cpp

@@ -11,16 +11,16 @@ namespace {
 
 constexpr int kWarningsPerKind = 5;
 
-int column_index(const std::string& column, const CsvRow* header, const std::string& file, const char* what) {
+int column_index(const std::string& column, const domain::CsvRow* header, const std::string& file, const char* what) {
   if (header) {
     for (std::size_t i = 0; i < header->fields.size(); ++i)
       if (header->fields[i] == column) return static_cast<int>(i);
     std::string names;
     for (const auto& f : header->fields) names += (names.empty() ? "" : ", ") + f;
-    throw CsvError(file + ":" + std::to_string(header->line) + ": no " + what + " column '" + column +
+    throw domain::CsvError(file + ":" + std::to_string(header->line) + ": no " + what + " column '" + column +
                    "' in the header (columns: " + names + ")");
   }
-  const auto v = parse_number(column);
+  const auto v = domain::parse_number(column);
   if (!v || *v < 0 || *v != std::floor(*v) || *v > 10000)
     throw std::invalid_argument(std::string("CsvFlightFormat: without a header the ") + what +
                                 " column must be a 0-based index, not '" + column + "'");
@@ -50,12 +50,12 @@ CsvFlight parse_flight_csv(std::string_view text, const std::string& file, const
   format.validate();
   CsvFlight out;
   out.file = file;
-  const std::vector<CsvRow> rows = parse_csv(text, file, format.delimiter, format.comment_prefix);
-  if (rows.empty()) throw CsvError(file + ":1: empty file (no header, no data rows)");
-  const CsvRow* header = format.header ? &rows.front() : nullptr;
+  const std::vector<domain::CsvRow> rows = domain::parse_csv(text, file, format.delimiter, format.comment_prefix);
+  if (rows.empty()) throw domain::CsvError(file + ":1: empty file (no header, no data rows)");
+  const domain::CsvRow* header = format.header ? &rows.front() : nullptr;
   const std::size_t first_data = format.header ? 1 : 0;
   if (rows.size() <= first_data)
-    throw CsvError(file + ":" + std::to_string(rows.front().line) + ": no data rows after the header");
+    throw domain::CsvError(file + ":" + std::to_string(rows.front().line) + ": no data rows after the header");
   const int ct = column_index(format.time_column, header, file, "time");
   const int cx = column_index(format.x_column, header, file, "x");
   const int cy = column_index(format.y_column, header, file, "y");
@@ -63,18 +63,18 @@ CsvFlight parse_flight_csv(std::string_view text, const std::string& file, const
   const int needed = std::max(std::max(ct, cx), std::max(cy, cz)) + 1;
   out.samples.reserve(rows.size() - first_data);
   for (std::size_t r = first_data; r < rows.size(); ++r) {
-    const CsvRow& row = rows[r];
+    const domain::CsvRow& row = rows[r];
     const std::string where = file + ":" + std::to_string(row.line) + ": ";
     if (static_cast<int>(row.fields.size()) < needed)
-      throw CsvError(where + "expected at least " + std::to_string(needed) + " fields, found " +
+      throw domain::CsvError(where + "expected at least " + std::to_string(needed) + " fields, found " +
                      std::to_string(row.fields.size()));
     double v[4];
     const int cols[4] = {ct, cx, cy, cz};
     const char* names[4] = {"time", "x", "y", "z"};
     for (int k = 0; k < 4; ++k) {
-      const auto num = parse_number(row.fields[static_cast<std::size_t>(cols[k])]);
+      const auto num = domain::parse_number(row.fields[static_cast<std::size_t>(cols[k])]);
       if (!num)
-        throw CsvError(where + names[k] + " field '" + row.fields[static_cast<std::size_t>(cols[k])] +
+        throw domain::CsvError(where + names[k] + " field '" + row.fields[static_cast<std::size_t>(cols[k])] +
                        "' is not a number");
       v[k] = *num;
     }
@@ -98,7 +98,7 @@ CsvFlight parse_flight_csv(std::string_view text, const std::string& file, const
     out.samples.push_back(FlightSample{t, p, row.line});
   }
   if (static_cast<int>(out.samples.size()) < format.min_samples)
-    throw CsvError(file + ":" + std::to_string(rows.back().line) + ": only " + std::to_string(out.samples.size()) +
+    throw domain::CsvError(file + ":" + std::to_string(rows.back().line) + ": only " + std::to_string(out.samples.size()) +
                    " usable sample(s), need " + std::to_string(format.min_samples) + " (" +
                    std::to_string(out.skipped_non_finite) + " non-finite, " + std::to_string(out.skipped_time) +
                    " with time not increasing)");
@@ -106,7 +106,7 @@ CsvFlight parse_flight_csv(std::string_view text, const std::string& file, const
 }
 
 CsvFlight read_flight_csv(const std::string& path, const CsvFlightFormat& format) {
-  const std::string text = read_text_file(path);
+  const std::string text = domain::read_text_file(path);
   return parse_flight_csv(text, path, format);
 }
 

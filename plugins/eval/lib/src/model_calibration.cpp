@@ -6,7 +6,7 @@
 
 #include <Eigen/Dense>
 
-#include "topspin/estimation/friction_bounce.h"
+#include "topspin/domain/friction_bounce.h"
 
 namespace topspin::eval {
 namespace {
@@ -136,7 +136,7 @@ FrictionFit fit_friction_bounce(std::span<const Contact> contacts, double radius
   f.restitution = es(0);
   f.restitution_slope = std::max(0.0, es(1));
   if (es(1) < 0) f.restitution = atb(0) / ata(0, 0);  // e rising with speed is not physical: constant
-  estimation::FrictionBounceOptions o;
+  domain::FrictionBounceOptions o;
   o.restitution = std::clamp(f.restitution, 0.0, 1.2);
   o.restitution_slope = f.restitution_slope;
   o.radius = radius;
@@ -151,7 +151,7 @@ FrictionFit fit_friction_bounce(std::span<const Contact> contacts, double radius
       domain::BallState b;
       b.velocity = c.v_in;
       b.spin = c.w_in;
-      const auto r = estimation::friction_bounce(b, o);
+      const auto r = domain::friction_bounce(b, o);
       const Eigen::Vector2d dv = (r.after.velocity - c.v_out).head<2>();
       const Eigen::Vector2d dw = radius * (r.after.spin - c.w_out).head<2>();
       c2 += dv.squaredNorm() + dw.squaredNorm();

@@ -33,9 +33,6 @@ double morrison_drag(double re) {
 
 }  // namespace
 
-double BallProperties::area() const { return std::numbers::pi * radius * radius; }
-double BallProperties::volume() const { return 4.0 / 3.0 * std::numbers::pi * radius * radius * radius; }
-
 TruthPhysics::TruthPhysics(const TruthPhysicsOptions& options) : options_(options) {
   const auto& b = options_.ball;
   const auto& air = options_.air;

@@ -8,7 +8,7 @@
 // Produces: the ball state just after the impact (same t and position) and whether the ball
 //           slid during the whole impact.
 //
-// Model (per unit ball mass; R. Garwin, Am. J. Phys. 37 (1969) 88; R. Cross, "Grip-slip behavior
+// Model: the impact model of surface_contact.h with the rubber's defaults (per unit ball mass; R. Garwin, Am. J. Phys. 37 (1969) 88; R. Cross, "Grip-slip behavior
 // of a bouncing ball", Am. J. Phys. 70 (2002) 1093; A. Nakashima et al., ACC 2010). With the
 // relative velocity u = v - v_racket and u_n = u.n < 0 (approaching):
 //   normal      e = clamp(e0 - slope |u_n|, e_min, 1), impulse p = (1 + e) |u_n| along n;

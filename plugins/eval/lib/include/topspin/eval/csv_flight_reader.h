@@ -24,7 +24,7 @@
 
 #include <Eigen/Core>
 
-#include "topspin/eval/csv_table.h"
+#include "topspin/domain/csv_table.h"
 
 namespace topspin::eval {
 

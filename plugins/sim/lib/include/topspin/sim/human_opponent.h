@@ -44,7 +44,7 @@ enum class Drill { kServe, kIPlay, kVPlay, kXPlay };
 
 const char* to_string(Drill drill);
 std::optional<Drill> parse_drill(const std::string& name);  // "serve", "i_play", "v_play", "x_play"
-// The robot's goal points of the drill (issue 7 / Appendix C), cycled per robot stroke.
+// The robot's goal points of the drill (Appendix C), cycled per robot stroke.
 std::vector<Eigen::Vector2d> drill_goals(Drill drill);
 
 struct HumanOpponentOptions {

@@ -4,7 +4,7 @@
 // truth samples after each racket hit (TruthSample, optional: without them the height and the
 // reward are not reported).
 // Produces: one StrokeRecord per robot stroke and a RefereeSummary with the keys of the rally
-// summary (issue 6): strokes, hits, returns, hit_rate, return_rate, error_to_target_mean_mm,
+// summary: strokes, hits, returns, hit_rate, return_rate, error_to_target_mean_mm,
 // error_to_target_median_mm, longest_rally.
 //
 // Rules (ITTF Handbook 2.5-2.10, applied to the robot):

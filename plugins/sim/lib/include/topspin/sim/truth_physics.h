@@ -43,24 +43,14 @@
 #include <Eigen/Geometry>
 
 #include "topspin/domain/ball_state.h"
+#include "topspin/domain/surface_contact.h"
 
 namespace topspin::sim {
 
 using domain::BallState;
 
-// The ball itself.
-struct BallProperties {
-  // Mass [kg]. Default 2.7 g (ITTF 40+ ball).
-  double mass = 0.0027;
-  // Radius [m]. Default 0.02 (40 mm ball).
-  double radius = 0.020;
-  // Moment of inertia factor k in I = k m r^2 [-]. Default 2/3, a thin spherical shell.
-  double inertia_factor = 2.0 / 3.0;
-
-  double inertia() const { return inertia_factor * mass * radius * radius; }
-  double area() const;    // cross-section pi r^2 [m^2]
-  double volume() const;  // 4/3 pi r^3 [m^3]
-};
+// The ball itself (mass, radius, inertia): the domain's rigid-body description.
+using domain::BallProperties;
 
 // Still air and gravity.
 struct AirProperties {

@@ -4,8 +4,7 @@
 // function, so a graph keeps them consistent with one YAML anchor (graphs/sim_rally.yaml's
 // &adapter).
 //
-// Header-only and the one file of this library that needs the framework (NodeSpec, Params):
-// include it from nodes only; the library itself stays plain C++.
+// Header-only, like every parameter group of the domain (node_params/): include it from nodes.
 #pragma once
 
 #include <cmath>
@@ -18,7 +17,7 @@
 
 #include "topspin/domain/robot_model.h"
 
-namespace topspin::robot {
+namespace topspin::domain_params {
 
 inline void add_robot_model_params(NodeSpec& spec) {
   const domain::RobotModelOptions d = domain::kr6r900sixx_default_options();
@@ -70,4 +69,4 @@ inline domain::RobotModel robot_model_from_params(const Params& p) {
   return domain::RobotModel(o);
 }
 
-}  // namespace topspin::robot
+}  // namespace topspin::domain_params

@@ -1,4 +1,4 @@
-#include "topspin/eval/csv_table.h"
+#include "topspin/domain/csv_table.h"
 
 #include <cerrno>
 #include <charconv>
@@ -7,7 +7,7 @@
 #include <fstream>
 #include <sstream>
 
-namespace topspin::eval {
+namespace topspin::domain {
 namespace {
 
 bool is_blank(char c, char delimiter) { return (c == ' ' || c == '\t') && c != delimiter; }
@@ -147,4 +147,4 @@ std::string read_text_file(const std::string& path, std::size_t max_bytes) {
   return s;
 }
 
-}  // namespace topspin::eval
+}  // namespace topspin::domain

@@ -19,7 +19,7 @@
 #include <string_view>
 #include <vector>
 
-namespace topspin::eval {
+namespace topspin::domain {
 
 class CsvError : public std::runtime_error {
  public:
@@ -41,4 +41,4 @@ std::optional<double> parse_number(std::string_view field);
 // Reads a whole file; throws CsvError("cannot read <path>: <reason>").
 std::string read_text_file(const std::string& path, std::size_t max_bytes = 256u << 20);
 
-}  // namespace topspin::eval
+}  // namespace topspin::domain

@@ -13,10 +13,11 @@
 // Consumes: the ball state at the contact instant (velocity v, spin w; table normal +z, table
 //           at rest), FrictionBounceOptions.
 // Produces: velocity and spin just after the contact, and whether the ball slid throughout.
-// Model (per unit mass): e = clamp(e0 - slope |vz|, 0, 1), normal impulse p = (1 + e)|vz|;
-//   contact-point slip s = (vx - r wy, vy + r wx); the tangential impulse that stops the slip
-//   (rolling) is j = -k/(1 + k) s with k = I/(m r^2); if |j| > mu p the ball slides and
-//   j = -mu p s/|s|. Then v+ = (vx + jx, vy + jy, e|vz|), w+ = (wx + jy/(k r), wy - jx/(k r), wz).
+// Model: the impact model of surface_contact.h on a table at rest (normal +z), with no lower
+//   bound on the restitution and no tangential rebound (e_t = 0: the ball rolls off when it
+//   grips): e = clamp(e0 - slope |vz|, 0, 1), normal impulse p = (1 + e)|vz| per unit mass,
+//   contact-point slip s = (vx - r wy, vy + r wx); the impulse that stops the slip is
+//   j = -k/(1 + k) s with k = I/(m r^2); if |j| > mu p the ball slides and j = -mu p s/|s|.
 // Parameters that matter: mu (how much spin a ball picks up or loses and when it rolls), e0.
 #pragma once
 
@@ -24,7 +25,7 @@
 
 #include "topspin/domain/ball_state.h"
 
-namespace topspin::estimation {
+namespace topspin::domain {
 
 struct FrictionBounceOptions {
   // Coulomb friction coefficient ball-table [-]. Default 0.25 (Nakashima et al. 2010; the MPI
@@ -44,10 +45,10 @@ struct FrictionBounceOptions {
 };
 
 struct FrictionBounceResult {
-  domain::BallState after;  // same t and position as `before`
+  BallState after;  // same t and position as `before`
   bool sliding = false;     // slid during the whole impact (else rolled off)
 };
 
-FrictionBounceResult friction_bounce(const domain::BallState& before, const FrictionBounceOptions& options = {});
+FrictionBounceResult friction_bounce(const BallState& before, const FrictionBounceOptions& options = {});
 
-}  // namespace topspin::estimation
+}  // namespace topspin::domain
