@@ -11,3 +11,11 @@ foreach(_dir IN LISTS _test_dirs)
     add_subdirectory(${_name})
   endif()
 endforeach()
+
+# The include layering of docs/architecture.md: plugins on one floor above framework, messages
+# and domain; no plugin includes another plugin's nodes or private files.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME layering_includes COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_layering.py ${PROJECT_SOURCE_DIR})
+  set_tests_properties(layering_includes PROPERTIES LABELS framework TIMEOUT 60)
+endif()

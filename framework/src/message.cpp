@@ -9,15 +9,53 @@ MessageRegistry& MessageRegistry::global() {
   return registry;
 }
 
+namespace {
+thread_local std::string registering_origin;
+
+std::string origin_or_default(const std::string& origin) {
+  return origin.empty() ? "the topspin core or a type first used at run time" : origin;
+}
+
+// The schema without its prose: a reworded doc string is not a different struct.
+Json structural(const Json& schema) {
+  if (schema.is_object()) {
+    Json out = Json::object();
+    for (auto it = schema.begin(); it != schema.end(); ++it)
+      if (it.key() != "description" && it.key() != "title") out[it.key()] = structural(it.value());
+    return out;
+  }
+  if (schema.is_array()) {
+    Json out = Json::array();
+    for (const auto& item : schema) out.push_back(structural(item));
+    return out;
+  }
+  return schema;
+}
+}  // namespace
+
+MessageRegistry::OriginScope::OriginScope(std::string origin) : previous_(std::move(registering_origin)) {
+  registering_origin = std::move(origin);
+}
+MessageRegistry::OriginScope::~OriginScope() { registering_origin = std::move(previous_); }
+
 const MessageType& MessageRegistry::add(MessageType type) {
   std::lock_guard lock(mutex_);
   type.id = type_id_of_name(type.name);
+  type.origin = origin_or_default(registering_origin);
   auto it = types_.find(type.id);
   if (it != types_.end()) {
-    if (it->second->name != type.name)
-      throw std::logic_error("message type names '" + it->second->name + "' and '" + type.name +
+    const MessageType& known = *it->second;
+    if (known.name != type.name)
+      throw std::logic_error("message type names '" + known.name + "' and '" + type.name +
                              "' have the same 64-bit id");
-    return *it->second;
+    const bool same_size = known.size == 0 || type.size == 0 || known.size == type.size;
+    if (!same_size || structural(known.schema) != structural(type.schema))
+      throw std::logic_error("message type '" + type.name + "' of " + type.origin +
+                             " is not the one registered by " + known.origin + " (" +
+                             (same_size ? "their fields differ" : "their sizes differ: " +
+                                              std::to_string(type.size) + " and " + std::to_string(known.size) + " bytes") +
+                             "): rebuild both against the same message headers");
+    return known;
   }
   auto owned = std::make_unique<MessageType>(std::move(type));
   const MessageType& ref = *owned;

@@ -190,6 +190,7 @@ const LoadedPlugin& PluginSet::load_file(const std::string& file) {
   impl_->pending_commands.clear();
   impl_->current_plugin = info.name;
   try {
+    const MessageRegistry::OriginScope origin(fmt::format("plugin '{}' ({})", info.name, file));
     descriptor->register_plugin(static_cast<PluginRegistry*>(impl_.get()));
   } catch (const std::exception& e) {
     throw PluginLoadError(fmt::format("{}: plugin '{}' failed to register: {}", file, info.name, e.what()));

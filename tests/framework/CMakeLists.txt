@@ -15,6 +15,13 @@ _test_plugin(test_plugin_bad_abi bad_abi mismatched SOURCES plugins/mismatched_p
 _test_plugin(test_plugin_bad_version bad_version mismatched SOURCES plugins/mismatched_plugin.cpp
   DEFINITIONS TOPSPIN_PLUGIN_DESCRIPTOR_FRAMEWORK="0.0.1")
 _test_plugin(test_plugin_undefined undefined undefined_symbol SOURCES plugins/undefined_symbol_plugin.cpp)
+# The same message type name with different fields in two plugins (and once more identical).
+_test_plugin(test_plugin_message_v1 message_v1 message_v1 SOURCES plugins/message_version_plugin.cpp
+  DEFINITIONS MESSAGE_VERSION=1 PLUGIN_NAME="message_v1")
+_test_plugin(test_plugin_message_v1_again message_v1_again message_v1_again SOURCES plugins/message_version_plugin.cpp
+  DEFINITIONS MESSAGE_VERSION=1 PLUGIN_NAME="message_v1_again")
+_test_plugin(test_plugin_message_v2 message_v2 message_v2 SOURCES plugins/message_version_plugin.cpp
+  DEFINITIONS MESSAGE_VERSION=2 PLUGIN_NAME="message_v2")
 add_library(topspin_test_dep SHARED plugins/missing_library_dep.cpp)
 set_target_properties(topspin_test_dep PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${_tp}/deps)
 _test_plugin(test_plugin_missing_lib missing_lib missing_library SOURCES plugins/missing_library_plugin.cpp
@@ -26,7 +33,8 @@ add_dependencies(framework_runtime_test topspin_plugin_core)
 topspin_add_test(framework_plugin_loader_test SOURCES plugin_loader_test.cpp LIBRARIES topspin_core LABELS framework)
 target_compile_definitions(framework_plugin_loader_test PRIVATE TOPSPIN_TEST_PLUGINS="${_tp}")
 add_dependencies(framework_plugin_loader_test topspin_plugin_core test_plugin_good_a test_plugin_good_b
-  test_plugin_bad_abi test_plugin_bad_version test_plugin_undefined test_plugin_missing_lib)
+  test_plugin_bad_abi test_plugin_bad_version test_plugin_undefined test_plugin_missing_lib
+  test_plugin_message_v1 test_plugin_message_v1_again test_plugin_message_v2)
 topspin_add_test(framework_cli_test SOURCES cli_test.cpp LIBRARIES topspin_core LABELS framework)
 target_compile_definitions(framework_cli_test PRIVATE TOPSPIN_TEST_PLUGINS="${_tp}")
 add_dependencies(framework_cli_test topspin topspin_plugin_core test_plugin_good_a test_plugin_bad_abi)

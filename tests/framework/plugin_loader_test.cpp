@@ -28,6 +28,14 @@ std::string load_error(const std::string& file) {
   }
   return "";
 }
+std::string load_error_in(PluginSet& set, const std::string& file) {
+  try {
+    set.load_file(file);
+  } catch (const PluginLoadError& e) {
+    return e.what();
+  }
+  return "";
+}
 }  // namespace
 
 TEST(PluginDescriptor, IsReadFromTheFileWithoutLoadingIt) {
@@ -54,6 +62,53 @@ TEST(PluginLoader, LoadsNodeTypesAndCommands) {
   std::ostringstream out, err;
   EXPECT_EQ(c->run({"a", "b"}, out, err), 0);
   EXPECT_EQ(out.str(), "hello a b\n");
+}
+
+TEST(PluginLoader, RefusesAMessageTypeThatAnotherPluginDefinesDifferently) {
+  PluginSet set;
+  set.load_file(plugin("message_v1", "message_v1"));
+  // The same definition in another plugin is the normal case: both share one registry entry.
+  EXPECT_NO_THROW(set.load_file(plugin("message_v1_again", "message_v1_again")));
+  const std::string error = load_error_in(set, plugin("message_v2", "message_v2"));
+  EXPECT_THAT(error, HasSubstr("test.Shared"));
+  EXPECT_THAT(error, HasSubstr("plugin 'message_v2'"));
+  EXPECT_THAT(error, HasSubstr("plugin 'message_v1'"));
+  EXPECT_THAT(error, HasSubstr("rebuild both"));
+  EXPECT_EQ(set.find("message_v2/Source"), nullptr) << "a refused plugin leaves no node types behind";
+  ASSERT_NE(MessageRegistry::global().find("test.Shared"), nullptr);
+  EXPECT_EQ(MessageRegistry::global().find("test.Shared")->schema["properties"].size(), 1u)
+      << "the first definition stays";
+}
+
+TEST(MessageRegistry, ComparesFieldsAndSizeButNotTheDocText) {
+  MessageRegistry registry;
+  MessageType a;
+  a.name = "test.Local";
+  a.size = 16;
+  a.schema = {{"type", "object"}, {"description", "first wording"}, {"properties", {{"x", {{"type", "number"}}}}}};
+  {
+    const MessageRegistry::OriginScope origin("plugin 'one'");
+    EXPECT_EQ(registry.add(a).origin, "plugin 'one'");
+  }
+  MessageType reworded = a;
+  reworded.schema["description"] = "second wording";
+  EXPECT_NO_THROW(registry.add(reworded));
+  MessageType bigger = a;
+  bigger.size = 24;
+  {
+    const MessageRegistry::OriginScope origin("plugin 'two'");
+    try {
+      registry.add(bigger);
+      FAIL() << "a different size must be refused";
+    } catch (const std::logic_error& e) {
+      EXPECT_THAT(std::string(e.what()), HasSubstr("plugin 'two'"));
+      EXPECT_THAT(std::string(e.what()), HasSubstr("plugin 'one'"));
+      EXPECT_THAT(std::string(e.what()), HasSubstr("24 and 16 bytes"));
+    }
+  }
+  MessageType renamed_field = a;
+  renamed_field.schema["properties"] = {{"y", {{"type", "number"}}}};
+  EXPECT_THROW(registry.add(renamed_field), std::logic_error);
 }
 
 TEST(PluginLoader, RefusesAWrongAbiVersionBeforeRunningAnyPluginCode) {

@@ -44,16 +44,37 @@ struct MessageType {
   std::function<std::shared_ptr<const void>(const Json&)> from_json;  // throws DecodeError
   std::function<std::vector<std::string>()> csv_header;
   std::function<void(const void*, std::vector<std::string>&)> csv_row;
+  std::size_t size = 0;  // sizeof the C++ struct: a layout change the schema cannot show
+  // Who registered it first ("plugin 'sim' (/path/libtopspin-sim.so)"), for error messages.
+  std::string origin;
 };
 
 class MessageRegistry {
  public:
   static MessageRegistry& global();
   // Registers `type` unless a type of that name exists; returns the registered entry either way.
+  // Every plugin that uses a type carries its own copy of the struct (and a packet's payload is
+  // cast, not converted), so a second registration must describe the same struct: a different
+  // schema or size throws std::logic_error naming both origins, instead of undefined behaviour
+  // when a plugin built against an older message header meets a newer one.
   const MessageType& add(MessageType type);
   const MessageType* find(std::string_view name) const;
   const MessageType* find(std::uint64_t id) const;
   std::vector<const MessageType*> all() const;
+
+  // While alive, registrations on this thread are attributed to `origin` (the plugin loader
+  // names the plugin being registered); otherwise the origin is "the topspin core or a type
+  // first used at run time".
+  class OriginScope {
+   public:
+    explicit OriginScope(std::string origin);
+    ~OriginScope();
+    OriginScope(const OriginScope&) = delete;
+    OriginScope& operator=(const OriginScope&) = delete;
+
+   private:
+    std::string previous_;
+  };
 
  private:
   mutable std::mutex mutex_;
@@ -66,6 +87,7 @@ MessageType describe_message_type() {
   t.name = std::string(T::kTypeName);
   if constexpr (requires { T::kDoc; }) t.doc = std::string(T::kDoc);
   t.id = type_id_of_name(T::kTypeName);
+  t.size = sizeof(T);
   t.schema = FieldCodec<T>::schema();
   t.schema["$schema"] = "https://json-schema.org/draft/2020-12/schema";
   t.schema["title"] = t.name;
