@@ -1,4 +1,4 @@
-// Bad input at node level (issue 3 "Bad input"): NaN or infinite positions, repeated stamps,
+// Bad input at node level: NaN or infinite positions, repeated stamps,
 // a single observation, a flight with no bounce, a ball moving away. Every node of the chain
 // (outlier filter, spin source, each estimator, predictor) must go on running, warn, count it,
 // publish the explicit "no estimate" state (BallState.valid = false with a note; a prediction

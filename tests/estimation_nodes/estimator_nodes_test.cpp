@@ -15,7 +15,7 @@
 #include "node_test_support.h"
 #include "topspin/domain/ball_bounce.h"
 #include "topspin/domain/ball_flight_id.h"
-#include "topspin/estimation/friction_bounce.h"
+#include "topspin/domain/friction_bounce.h"
 
 namespace topspin::est_test {
 namespace {
@@ -253,9 +253,9 @@ TEST(EstimatorNodes, MagnusSpinCarriesItsFitThroughTheChosenBounceModelUntilACon
   const double tb = f.truth.bounce->before.t;
   const domain::BallState before = f.truth.bounce->before;
   const Eigen::Vector3d linear_after = domain::apply_bounce(before, domain::BounceOptions{}).spin;
-  estimation::FrictionBounceOptions fo;
+  domain::FrictionBounceOptions fo;
   fo.restitution = domain::BounceOptions{}.normal_restitution;
-  const Eigen::Vector3d friction_after = estimation::friction_bounce(before, fo).after.spin;
+  const Eigen::Vector3d friction_after = domain::friction_bounce(before, fo).after.spin;
   ASSERT_GT((linear_after - friction_after).norm(), 35.0) << "the two models must differ for this test to tell them apart";
 
   struct Run {
@@ -562,7 +562,7 @@ TEST(EstimatorNodes, PredictorNeverPublishesAnImplausibleHittingState) {
   EXPECT_EQ(r_off.summary.at("pred").at("implausible_predictions").get<std::int64_t>(), implausible);
 }
 
-TEST(EstimatorNodes, ParameterErrorsAreReportedBeforeOrAtConfiguration) {
+TEST(EstimatorNodes, ParameterErrorsAreReportedByValidation) {
   scripts()["params"] = synthetic_flight(incoming(), 0.002, 51).observations;
   // Out of the declared range: refused by validation, naming the parameter.
   try {
@@ -573,11 +573,19 @@ TEST(EstimatorNodes, ParameterErrorsAreReportedBeforeOrAtConfiguration) {
   } catch (const GraphError& e) {
     EXPECT_NE(std::string(e.what()).find("measurement_stddev"), std::string::npos) << e.what();
   }
-  // Inconsistent with each other: the node refuses them in configure, naming itself.
-  const RunResult r = run_yaml(chain_yaml("estimation/PolyFit", "params", "{window: 4, min_observations: 6}"));
-  EXPECT_FALSE(r.ok);
-  EXPECT_EQ(r.failed_node, "est");
-  EXPECT_NE(r.error.find("window"), std::string::npos) << r.error;
+  // Inconsistent with each other: refused by validation too (the node type's rule builds the
+  // library estimator), naming the node and the parameters.
+  try {
+    (void)validate_graph(parse_graph_text(chain_yaml("estimation/PolyFit", "params", "{window: 4, min_observations: 6}"),
+                                          "/tmp/p.yaml"),
+                         registry());
+    FAIL() << "validation accepted window 4 < min_observations 6";
+  } catch (const GraphError& e) {
+    EXPECT_NE(std::string(e.what()).find("node 'est' (estimation/PolyFit): PolynomialStateOptions: window must be >= "
+                                         "min_observations"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

@@ -4,7 +4,7 @@
 // human opponent -> observation model -> outlier filter -> EKF + Magnus spin -> predictor ->
 // heuristic stroke -> motion planner -> RSI (UDP) -> KR C4 simulator -> racket contact -> referee.
 //
-// What it asserts: the summary keys of issue 6 are there; the robot returns most balls with
+// What it asserts: the rally summary keys are there; the robot returns most balls with
 // topspin and backspin mixed (thresholds below the measured values of docs/rally.md, with the
 // margin of a short run); the controller saw no violation, RSI missed no cycle and no unsafe
 // setpoint was sent; the same seed gives the same rally; the heuristic's spin rule matters
@@ -21,11 +21,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "../framework/csv_test_util.h"
 
 namespace {
 
@@ -78,12 +81,9 @@ RallyRun run_rally(double duration, const std::vector<std::string>& overrides, c
 }
 
 // The data rows (header skipped) of the outcomes file run_rally() wrote for `tag`.
-std::vector<std::string> outcome_rows(const std::string& tag) {
-  std::ifstream csv(private_dir() / (tag + "_outcomes.csv"));
-  std::vector<std::string> rows;
-  std::string line;
-  for (std::getline(csv, line); std::getline(csv, line);) rows.push_back(line);
-  return rows;
+// The referee's verdicts (topspin.StrokeOutcome as CSV: one column per field).
+std::vector<std::map<std::string, std::string>> outcome_rows(const std::string& tag) {
+  return topspin::testing::read_csv_rows((private_dir() / (tag + "_outcomes.csv")).string());
 }
 
 const std::vector<std::string> kRsiFreePort = {"nodes.robot.params.listen_port=0"};
@@ -124,10 +124,10 @@ TEST(SimRally, ReturnsTopspinAndBackspinSafely) {
   EXPECT_LT(w["error_to_target_median_mm"].get<double>(), 600.0);
   // Both spins were played and returned.
   int top = 0, back = 0;
-  for (const std::string& row : outcome_rows("main")) {
-    if (row.find("returned\"\"") == std::string::npos) continue;
-    if (row.find(":topspin") != std::string::npos) ++top;
-    if (row.find(":backspin") != std::string::npos) ++back;
+  for (auto& row : outcome_rows("main")) {
+    if (row["returned"] != "1") continue;
+    if (row["incoming"].ends_with(":topspin")) ++top;
+    if (row["incoming"].ends_with(":backspin")) ++back;
   }
   EXPECT_GE(top, 3);
   EXPECT_GE(back, 3);
@@ -227,7 +227,7 @@ TEST(SimRally, CamerasGraphValidates) {
   EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 0) << se.str();
 }
 
-// The drills (issue 7 item 5): every graphs/drill_*.yaml (and the graphs/drill_common.yaml they
+// The drills: every graphs/drill_*.yaml (and the graphs/drill_common.yaml they
 // extend) validates, and a short serve drill plays its strokes with the learned stroke, meets low
 // rising balls later (min_hit_height 0.14 m) and stops at the stroke count, safely; its
 // opponent serves the same (backspin) serve every ball.
@@ -258,10 +258,9 @@ TEST(SimRally, DrillGraphsValidateAndAShortServeDrillPlaysTheSameServe) {
   EXPECT_EQ(r.summary["robot"]["refused_setpoints"], 0);
   expect_safe(r.summary);
   // "The human always plays the same serve" (ch. 4.4): every stroke answered a backspin serve.
-  const std::vector<std::string> rows = outcome_rows("drill_serve");
+  auto rows = outcome_rows("drill_serve");
   EXPECT_EQ(rows.size(), 8u);
-  for (const std::string& row : rows)
-    EXPECT_NE(row.find("\"\"incoming\"\":\"\"serve:serve:backspin\"\""), std::string::npos) << row;
+  for (auto& row : rows) EXPECT_EQ(row["incoming"], "serve:serve:backspin") << row["note"];
   EXPECT_FALSE(r.summary["spin"].contains("expected_from_flights")) << "the human drills do not expect a spin";
 }
 
@@ -278,9 +277,9 @@ TEST(SimRally, BallMachineDrillsStartEachBallWithTheRecentBallsSpin) {
   EXPECT_GT(r.summary["spin"]["expected_from_flights"].get<int>(), 50) << r.summary["spin"].dump();
   EXPECT_EQ(r.summary["robot"]["missed_cycles"], 0);
   expect_safe(r.summary);
-  const std::vector<std::string> rows = outcome_rows("drill_machine");
+  auto rows = outcome_rows("drill_machine");
   EXPECT_EQ(rows.size(), 8u);
-  for (const std::string& row : rows) EXPECT_NE(row.find("ball_machine:topspin_medium"), std::string::npos) << row;
+  for (auto& row : rows) EXPECT_EQ(row["incoming"], "ball_machine:topspin_medium") << row["note"];
 }
 
 }  // namespace

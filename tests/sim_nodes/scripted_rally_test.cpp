@@ -381,11 +381,15 @@ TEST(ScriptedRally, TheRobotStateInputWorksLikeTheRacketInput) {
   EXPECT_EQ(r.summary["world"]["returns"], direct.summary["world"]["returns"]);
   EXPECT_EQ(r.summary["world"]["error_to_target_mean_mm"], direct.summary["world"]["error_to_target_mean_mm"]);
   EXPECT_GE(r.summary["world"]["returns"].get<int>(), 8);
-  // Both inputs at once would be two robots: refused at start.
-  const RunResult both = bench().run_file_with(kRally, with_tmp({"settings.duration=1"}, "both"), fragment);
-  EXPECT_FALSE(both.ok);
-  EXPECT_EQ(both.failed_node, "world");
-  EXPECT_NE(both.error.find("either robot_state or racket"), std::string::npos) << both.error;
+  // Both inputs at once would be two robots: refused by validation, naming the node.
+  try {
+    (void)bench().run_file_with(kRally, with_tmp({"settings.duration=1"}, "both"), fragment);
+    ADD_FAILURE() << "a world with both robot_state and racket connected must not validate";
+  } catch (const std::exception& e) {
+    const std::string error = e.what();
+    EXPECT_NE(error.find("node 'world' (sim/BallWorld)"), std::string::npos) << error;
+    EXPECT_NE(error.find("either robot_state or racket"), std::string::npos) << error;
+  }
 }
 
 // What the causality rule costs at 4 ms robot cycles, on a racket that moves like a stroke

@@ -260,16 +260,16 @@ edges:
   }
   EXPECT_EQ(r.summary["logo"]["bad_crops"], 4);
   EXPECT_EQ(r.summary["logo"]["no_ball"], 1);
-  // The logo group's parameters are checked together, naming the node.
-  const RunResult e = bench().run_text(R"(
+  // The logo group's parameters are checked together by validation, naming node and parameters.
+  const std::string e = bench().validation_error(R"(
 nodes:
   src: {type: test/CropSource}
   logo: {type: vision/LogoDetector, params: {logo_angular_radius: 0.1, logo_key_half_width: 0.2}}
 edges:
   - {from: src.out, to: logo.crops}
 )");
-  EXPECT_FALSE(e.ok);
-  EXPECT_NE(e.error.find("logo"), std::string::npos) << e.error;
+  EXPECT_NE(e.find("node 'logo' (vision/LogoDetector)"), std::string::npos) << e;
+  EXPECT_NE(e.find("logo_key_half_width"), std::string::npos) << e;
 }
 
 }  // namespace

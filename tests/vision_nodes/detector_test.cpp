@@ -349,18 +349,16 @@ edges:
   - {from: src.frames, to: d.frames}
 )");
   EXPECT_NE(e2.find("roi_motion"), std::string::npos) << e2;
-  // A rank function that is not a trapezoid: at start.
-  const RunResult r = bench().run_text(R"(
-settings: {log_level: off}
+  // A rank function that is not a trapezoid: a rule over the four numbers, also at validation.
+  const std::string e3 = bench().validation_error(R"(
 nodes:
   src: {type: test/FrameSource}
   d: {type: vision/DetectorUpdated, params: {rank_area: [10, 400, 350, 700]}}
 edges:
   - {from: src.frames, to: d.frames}
 )");
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.error.find("rank_area"), std::string::npos) << r.error;
-  EXPECT_EQ(r.failed_node, "d");
+  EXPECT_NE(e3.find("node 'd' (vision/DetectorUpdated)"), std::string::npos) << e3;
+  EXPECT_NE(e3.find("rank_area"), std::string::npos) << e3;
 }
 
 }  // namespace

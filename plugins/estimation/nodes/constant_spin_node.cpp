@@ -31,11 +31,7 @@ class ConstantSpinNode final : public Node {
     const auto& w = ctx.params().reals("spin");
     spin_ = Eigen::Vector3d(w[0], w[1], w[2]);
     confidence_ = ctx.params().real("confidence");
-    try {
-      book_.emplace(segmenter_from_params(ctx.params()));
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(ctx.name() + ": " + e.what());
-    }
+    book_.emplace(segmenter_from_params(ctx.params()));
     ctx.on(kIn, [this, &ctx](const msg::BallObservation& m, Time stamp) {
       msg::SpinEstimate out;
       out.valid = true;
@@ -57,7 +53,7 @@ class ConstantSpinNode final : public Node {
  private:
   Eigen::Vector3d spin_ = Eigen::Vector3d::Zero();
   double confidence_ = 1.0;
-  std::optional<FlightBook> book_;
+  std::optional<FlightSplitter> book_;
   std::optional<Time> last_;
   std::int64_t published_ = 0;
 };

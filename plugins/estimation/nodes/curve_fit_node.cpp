@@ -53,12 +53,13 @@ class CurveFitNode final : public EstimatorNode {
                    .doc("Spacing of the samples of polynomial_prediction; 0 = none."));
     add_physics_params(s);
     add_bounce_params(s);
+    s.rule([](const Params& p) { (void)CurveFitNode().make_estimator(p); });  // what the library refuses
     return s;
   }
 
  protected:
-  std::unique_ptr<StateEstimator> make_estimator(const Params& p, const std::string& node) override {
-    const auto model = model_from_params(p, node);
+  std::unique_ptr<StateEstimator> make_estimator(const Params& p) override {
+    const auto model = model_from_params(p);
     model_k_m_ = model.k_m();
     CurveFitOptions o;
     auto v3 = [&](const char* name) {
@@ -82,13 +83,9 @@ class CurveFitNode final : public EstimatorNode {
     o.bounce = bounce_from_params(p);
     plane_x_ = o.plane_x;
     sample_interval_ = o.sample_interval;
-    try {
-      auto e = std::make_unique<CurveFitEstimator>(model, o);
-      curve_ = e.get();
-      return e;
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(node + ": " + e.what());
-    }
+    auto e = std::make_unique<CurveFitEstimator>(model, o);
+    curve_ = e.get();
+    return e;
   }
   double model_k_m() const override { return model_k_m_; }
 

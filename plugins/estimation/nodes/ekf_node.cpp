@@ -36,12 +36,13 @@ class EkfNode final : public EstimatorNode {
         .param(ParamSpec::choice("integrator", "rk4", {"rk4", "euler"})
                    .doc("Transition integrator; euler reproduces eq. 12 of Appendix A."));
     add_physics_params(s);
+    s.rule([](const Params& p) { (void)EkfNode().make_estimator(p); });  // what the library refuses
     return s;
   }
 
  protected:
-  std::unique_ptr<StateEstimator> make_estimator(const Params& p, const std::string& node) override {
-    model_k_m_ = model_from_params(p, node).k_m();
+  std::unique_ptr<StateEstimator> make_estimator(const Params& p) override {
+    model_k_m_ = model_from_params(p).k_m();
     EkfOptions o;
     o.measurement_stddev = p.real("measurement_stddev");
     o.process_noise = p.real("process_noise");
@@ -52,13 +53,9 @@ class EkfNode final : public EstimatorNode {
     o.init_outlier_threshold = p.real("init_outlier_threshold");
     o.max_step = p.real("max_step");
     o.integrator = integrator_from_text(p.text("integrator"));
-    try {
-      auto e = std::make_unique<EkfEstimator>(model_from_params(p, node), o);
-      ekf_ = e.get();
-      return e;
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(node + ": " + e.what());
-    }
+    auto e = std::make_unique<EkfEstimator>(model_from_params(p), o);
+    ekf_ = e.get();
+    return e;
   }
   double model_k_m() const override { return model_k_m_; }
   void fill_state(msg::BallState& s) const override { s.covariance = ekf_->covariance(); }

@@ -23,12 +23,8 @@ NodeSpec EstimatorNode::base_spec(std::string type, std::string summary) {
 
 void EstimatorNode::configure(NodeContext& ctx) {
   const Params& p = ctx.params();
-  estimator_ = make_estimator(p, ctx.name());
-  try {
-    book_.emplace(segmenter_from_params(p));
-  } catch (const std::exception& e) {
-    throw std::invalid_argument(ctx.name() + ": " + e.what());
-  }
+  estimator_ = make_estimator(p);
+  book_.emplace(segmenter_from_params(p));
   const auto& ds = p.reals("default_spin");
   default_spin_ = Eigen::Vector3d(ds[0], ds[1], ds[2]);
   const SpinInputFilter spin_filter = params_as<SpinInputFilter>(p);
@@ -76,7 +72,7 @@ void EstimatorNode::on_observation(NodeContext& ctx, const msg::BallObservation&
   }
   last_stamp_ = stamp;
   timer_.begin();
-  const FlightBook::Step step = book_->add(o, stamp);
+  const FlightSplitter::Step step = book_->add(o, stamp);
   if (step.new_flight) {
     ++flights_;
     estimator_->reset();

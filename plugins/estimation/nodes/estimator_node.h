@@ -51,8 +51,10 @@ class EstimatorNode : public Node {
   void stop(NodeContext& ctx) override;
 
  protected:
-  // The library estimator for these parameters (throw std::invalid_argument naming the node).
-  virtual std::unique_ptr<StateEstimator> make_estimator(const Params& p, const std::string& node) = 0;
+  // The library estimator for these parameters. Each estimator node's spec has a rule that builds
+  // it once, so that an option the library refuses (min_observations against window or degree,
+  // ...) is a validation error naming the node, never a configure failure.
+  virtual std::unique_ptr<StateEstimator> make_estimator(const Params& p) = 0;
   // k_M of the model the estimator uses (0: the estimator uses no model).
   virtual double model_k_m() const { return 0.0; }
   // Extra fields of a valid state (the EKF's covariance).
@@ -68,7 +70,7 @@ class EstimatorNode : public Node {
   void publish_invalid(NodeContext& ctx, Time stamp, std::string note, double seconds);
 
   std::unique_ptr<StateEstimator> estimator_;
-  std::optional<FlightBook> book_;
+  std::optional<FlightSplitter> book_;
   Eigen::Vector3d default_spin_ = Eigen::Vector3d::Zero();
   double min_spin_confidence_ = 0, max_spin_ = kDefaultMaxSpin;
   std::optional<msg::SpinEstimate> spin_;

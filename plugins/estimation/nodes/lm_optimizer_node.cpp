@@ -35,12 +35,13 @@ class LmOptimizerNode final : public EstimatorNode {
         .param(ParamSpec::real("robust_loss_scale", d.robust_loss_scale).unit("m").range(0, 1)
                    .doc("Huber loss scale; 0 = plain squares (eq. 3.9)."));
     add_physics_params(s);
+    s.rule([](const Params& p) { (void)LmOptimizerNode().make_estimator(p); });  // what the library refuses
     return s;
   }
 
  protected:
-  std::unique_ptr<StateEstimator> make_estimator(const Params& p, const std::string& node) override {
-    model_k_m_ = model_from_params(p, node).k_m();
+  std::unique_ptr<StateEstimator> make_estimator(const Params& p) override {
+    model_k_m_ = model_from_params(p).k_m();
     LmStateOptions o;
     o.window = static_cast<int>(p.integer("window"));
     o.min_observations = static_cast<int>(p.integer("min_observations"));
@@ -53,11 +54,7 @@ class LmOptimizerNode final : public EstimatorNode {
     o.parameter_tolerance = p.real("parameter_tolerance");
     o.warm_start = p.boolean("warm_start");
     o.robust_loss_scale = p.real("robust_loss_scale");
-    try {
-      return std::make_unique<LmStateEstimator>(model_from_params(p, node), o);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(node + ": " + e.what());
-    }
+    return std::make_unique<LmStateEstimator>(model_from_params(p), o);
   }
   double model_k_m() const override { return model_k_m_; }
 

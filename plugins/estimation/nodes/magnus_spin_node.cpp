@@ -55,7 +55,7 @@ class MagnusSpinNode final : public Node {
   }
 
   void configure(NodeContext& ctx) override {
-    tracker_.emplace(ctx.params(), ctx.name());
+    tracker_.emplace(ctx.params());
     ctx.on(kIn, [this, &ctx](const msg::BallObservation& m, Time stamp) { on_input(ctx, m, stamp); });
     if (ctx.connected(kLogo.name)) ctx.on(kLogo, [](const msg::LogoObservation&, Time) {});
   }

@@ -51,13 +51,15 @@ void MagnusSpinTracker::add_params(NodeSpec& s) {
     if (p.real("evidence_tau_max") < p.real("evidence_tau_min"))
       throw std::invalid_argument("evidence_tau_max must be >= evidence_tau_min");
   });
+  // Every other option the spin fit refuses (max_observations against min_observations, ...).
+  s.rule([](const Params& p) { (void)MagnusSpinTracker(p); });
   add_physics_params(s);
   add_bounce_params(s);
   add_bounce_model_params(s);
   add_segmenter_params(s);
 }
 
-MagnusSpinTracker::MagnusSpinTracker(const Params& p, const std::string& node) {
+MagnusSpinTracker::MagnusSpinTracker(const Params& p) {
   SpinFitOptions o;
   o.min_observations = static_cast<int>(p.integer("min_observations"));
   o.min_duration = p.real("min_duration");
@@ -77,15 +79,11 @@ MagnusSpinTracker::MagnusSpinTracker(const Params& p, const std::string& node) {
   carry_until_confident_ = p.text("carry_until") == "confident_fit";
   expect_from_ = static_cast<std::size_t>(p.integer("expect_from_flights"));
   max_obs_ = o.max_observations;
-  const auto model = model_from_params(p, node);
+  const auto model = model_from_params(p);
   k_m_ = model.k_m();
-  bounce_ = bounce_model_from_params(p, model.radius(), node);
-  try {
-    fitter_.emplace(model, o);
-    book_.emplace(segmenter_from_params(p));
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(node + ": " + e.what());
-  }
+  bounce_ = bounce_model_from_params(p, model.radius());
+  fitter_.emplace(model, o);
+  book_.emplace(segmenter_from_params(p));
 }
 
 void MagnusSpinTracker::report(NodeContext& ctx) const {
@@ -121,7 +119,7 @@ MagnusSpinTracker::Update MagnusSpinTracker::add(const msg::BallObservation& m, 
   }
   last_stamp_ = stamp;
   const auto t0 = std::chrono::steady_clock::now();
-  const FlightBook::Step step = book_->add(m, stamp);
+  const FlightSplitter::Step step = book_->add(m, stamp);
   u.step = step;
   const Observation obs = to_observation(m, stamp);
   if (step.new_flight) {
@@ -137,9 +135,9 @@ MagnusSpinTracker::Update MagnusSpinTracker::add(const msg::BallObservation& m, 
     end_opening_segment();
     // The spin published last goes through the bounce: the fit, or the carried spin still
     // standing in for the post-bounce fits of an earlier bounce.
-    std::optional<StandIn> before_bounce;
+    std::optional<SubstituteSpin> before_bounce;
     if (carry_until_confident_ && carried_) before_bounce = carried_;
-    else if (last_fit_) before_bounce = StandIn{last_fit_->spin, last_fit_->confidence, last_fit_->covariance, false};
+    else if (last_fit_) before_bounce = SubstituteSpin{last_fit_->spin, last_fit_->confidence, last_fit_->covariance, false};
     carried_.reset();
     if (segment_.size() >= 3) {
       const std::vector<Observation> pts(segment_.begin(), segment_.end());
@@ -153,7 +151,7 @@ MagnusSpinTracker::Update MagnusSpinTracker::add(const msg::BallObservation& m, 
       before.spin = before_bounce->spin;
       const domain::BallState after = bounce_.apply(before);
       if (after.spin.allFinite())
-        carried_ = StandIn{after.spin, before_bounce->confidence, before_bounce->covariance, false};
+        carried_ = SubstituteSpin{after.spin, before_bounce->confidence, before_bounce->covariance, false};
     }
     fitter_->reset();
     segment_.clear();
@@ -226,7 +224,7 @@ void MagnusSpinTracker::end_opening_segment() {
   opening_fit_.reset();
 }
 
-std::optional<MagnusSpinTracker::StandIn> MagnusSpinTracker::expectation() const {
+std::optional<MagnusSpinTracker::SubstituteSpin> MagnusSpinTracker::expectation() const {
   const std::size_t n = recent_openings_.size();
   if (expect_from_ == 0 || n < 3) return std::nullopt;
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
@@ -237,7 +235,7 @@ std::optional<MagnusSpinTracker::StandIn> MagnusSpinTracker::expectation() const
   var /= static_cast<double>(n - 1);
   const double confidence = std::exp(-var.cwiseSqrt().norm() / confidence_scale_);
   if (!mean.allFinite() || !std::isfinite(confidence)) return std::nullopt;
-  return StandIn{mean, confidence, Eigen::Matrix3d(var.asDiagonal()), true};
+  return SubstituteSpin{mean, confidence, Eigen::Matrix3d(var.asDiagonal()), true};
 }
 
 }  // namespace topspin::estimation::nodes

@@ -28,13 +28,14 @@ class MagnusSpinTracker {
   // The parameters of estimation/MagnusSpin (its own, and the physics, bounce, bounce model and
   // segmentation groups).
   static void add_params(NodeSpec& spec);
-  // Throws std::invalid_argument naming the node for options the fit or the segmenter refuse.
-  MagnusSpinTracker(const Params& p, const std::string& node);
+  // Throws std::invalid_argument for options the fit refuses (add_params's rule builds one, so a
+  // graph that validates never gets there).
+  explicit MagnusSpinTracker(const Params& p);
 
   struct Update {
     msg::SpinEstimate spin;                      // what MagnusSpin publishes (same stamp)
     bool rejected = false;                       // the observation was refused (not finite, not later)
-    FlightBook::Step step;                       // valid unless rejected
+    FlightSplitter::Step step;                       // valid unless rejected
     // At a bounce: the ball's velocity just before the contact (a polynomial through the ended
     // segment), where the segment had enough observations.
     std::optional<Eigen::Vector3d> velocity_before_bounce;
@@ -52,7 +53,7 @@ class MagnusSpinTracker {
  private:
   // The spin published in place of the segment's own fits: the previous segment's carried
   // through the bounce, or the expected one (expect_from_flights).
-  struct StandIn {
+  struct SubstituteSpin {
     Eigen::Vector3d spin;
     double confidence = 0;
     Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
@@ -60,15 +61,15 @@ class MagnusSpinTracker {
   };
   bool approaching() const;
   void end_opening_segment();
-  std::optional<StandIn> expectation() const;
+  std::optional<SubstituteSpin> expectation() const;
   std::string k_m_text() const;
 
   std::optional<MagnusSpinFitter> fitter_;
-  std::optional<FlightBook> book_;
+  std::optional<FlightSplitter> book_;
   TableBounceModel bounce_;
   std::deque<Observation> segment_;
   std::optional<SpinEstimate> last_fit_;
-  std::optional<StandIn> carried_;
+  std::optional<SubstituteSpin> carried_;
   std::optional<Time> last_stamp_;
   std::size_t expect_from_ = 0;
   double confidence_scale_ = 30.0;

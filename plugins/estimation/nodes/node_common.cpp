@@ -11,13 +11,7 @@ void add_physics_params(NodeSpec& spec) { domain_params::add_ball_physics_params
 
 domain::BallPhysicsOptions physics_from_params(const Params& p) { return domain_params::ball_physics_from_params(p); }
 
-domain::BallFlightModel model_from_params(const Params& p, const std::string& node) {
-  try {
-    return domain::BallFlightModel(physics_from_params(p));
-  } catch (const std::exception& e) {
-    throw std::invalid_argument(node + ": " + e.what());
-  }
-}
+domain::BallFlightModel model_from_params(const Params& p) { return domain::BallFlightModel(physics_from_params(p)); }
 
 void add_bounce_params(NodeSpec& spec) {
   const domain::BounceOptions d;
@@ -51,11 +45,11 @@ domain::BounceOptions bounce_from_params(const Params& p) {
 }
 
 domain::BallState TableBounceModel::apply(const domain::BallState& before) const {
-  return friction ? friction_bounce(before, friction_options).after : domain::apply_bounce(before, linear);
+  return friction ? domain::friction_bounce(before, friction_options).after : domain::apply_bounce(before, linear);
 }
 
 void add_bounce_model_params(NodeSpec& spec) {
-  const FrictionBounceOptions d;
+  const domain::FrictionBounceOptions d;
   spec.param(ParamSpec::choice("bounce_model", "linear", {"linear", "friction"})
                  .doc("Table contact model: the linear matrix of eq. 3.8, or restitution + Coulomb friction "
                       "(sliding/rolling, Nakashima et al. 2010; restitution = bounce_restitution)."))
@@ -67,7 +61,7 @@ void add_bounce_model_params(NodeSpec& spec) {
                  .doc("bounce_model friction: I / (m r^2) of the ball (2/3: thin shell)."));
 }
 
-TableBounceModel bounce_model_from_params(const Params& p, double radius, const std::string& node) {
+TableBounceModel bounce_model_from_params(const Params& p, double radius) {
   TableBounceModel m;
   m.linear = bounce_from_params(p);
   m.friction = p.text("bounce_model") == "friction";
@@ -76,11 +70,7 @@ TableBounceModel bounce_model_from_params(const Params& p, double radius, const 
   m.friction_options.restitution_slope = p.real("bounce_restitution_slope");
   m.friction_options.inertia_factor = p.real("bounce_inertia_factor");
   m.friction_options.radius = radius;
-  try {
-    m.friction_options.validate();
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(node + ": " + e.what());
-  }
+  m.friction_options.validate();  // the ranges of the parameters leave nothing for it to refuse
   return m;
 }
 
@@ -136,7 +126,7 @@ Eigen::Vector3d spin_for_model(const msg::SpinEstimate& s, double model_k_m, boo
   return s.spin * ratio;
 }
 
-FlightBook::Step FlightBook::add(const msg::BallObservation& o, Time stamp) {
+FlightSplitter::Step FlightSplitter::add(const msg::BallObservation& o, Time stamp) {
   Step step;
   const Observation obs = to_observation(o, stamp);
   const bool id_changed = o.flight >= 0 && o.flight != last_input_id_;

@@ -38,7 +38,7 @@
 #include "topspin/domain/ball_flight_id.h"
 #include "topspin/domain/ball_physics.h"
 #include "topspin/estimation/flight_segmenter.h"
-#include "topspin/estimation/friction_bounce.h"
+#include "topspin/domain/friction_bounce.h"
 #include "topspin/estimation/observation.h"
 
 namespace topspin::estimation::nodes {
@@ -46,8 +46,8 @@ namespace topspin::estimation::nodes {
 // ---- parameter groups ---------------------------------------------------------------------
 void add_physics_params(NodeSpec& spec);
 domain::BallPhysicsOptions physics_from_params(const Params& p);
-// Throws std::invalid_argument naming the node when the options are rejected by the model.
-domain::BallFlightModel model_from_params(const Params& p, const std::string& node);
+// The flight model; the parameters' ranges leave nothing for it to refuse.
+domain::BallFlightModel model_from_params(const Params& p);
 
 void add_bounce_params(NodeSpec& spec);
 domain::BounceOptions bounce_from_params(const Params& p);
@@ -56,14 +56,13 @@ domain::BounceOptions bounce_from_params(const Params& p);
 struct TableBounceModel {
   domain::BounceOptions linear;
   bool friction = false;
-  FrictionBounceOptions friction_options;
+  domain::FrictionBounceOptions friction_options;
   // The ball just after the contact (same t and position).
   domain::BallState apply(const domain::BallState& before) const;
 };
 void add_bounce_model_params(NodeSpec& spec);
-// Also reads the bounce group; radius: the ball radius of the node's physics. Throws
-// std::invalid_argument naming the node when the friction options are out of range.
-TableBounceModel bounce_model_from_params(const Params& p, double radius, const std::string& node);
+// Also reads the bounce group; radius: the ball radius of the node's physics.
+TableBounceModel bounce_model_from_params(const Params& p, double radius);
 
 void add_segmenter_params(NodeSpec& spec);
 FlightSegmenterOptions segmenter_from_params(const Params& p);
@@ -86,6 +85,7 @@ Eigen::Vector3d spin_for_model(const msg::SpinEstimate& s, double model_k_m, boo
 // ---- plausibility ---------------------------------------------------------------------------
 // Bound on |w| [rad/s] of any spin used or published (the max_spin parameters): a table-tennis
 // ball rarely exceeds ~150 rev/s = 940 rad/s. Larger values are fit or prediction failures.
+inline constexpr double kDefaultMaxSpin = 1000.0;
 // Which SpinEstimates on a spin input are used (the estimators and the Predictor): confident
 // enough and plausible. Declared once for both (add_params<SpinInputFilter>).
 struct SpinInputFilter {
@@ -102,7 +102,6 @@ struct SpinInputFilter {
              "exceeds it as no_estimate.");
   }
 };
-inline constexpr double kDefaultMaxSpin = 1000.0;
 // True when w is finite and |w| <= max_spin.
 inline bool plausible_spin(const Eigen::Vector3d& w, double max_spin) { return w.allFinite() && w.norm() <= max_spin; }
 
@@ -112,9 +111,9 @@ inline bool plausible_spin(const Eigen::Vector3d& w, double max_spin) { return w
 // a new flight; otherwise the library's FlightSegmenter decides (gap, jump, reversal) and the
 // flight gets the node's own number kEstimatorFlightIdBase + 0, 1, ... (ball_flight_id.h), which
 // cannot clash with a source's ids. Bounces always come from the FlightSegmenter.
-class FlightBook {
+class FlightSplitter {
  public:
-  explicit FlightBook(const FlightSegmenterOptions& options) : segmenter_(options), table_(options.table) {}
+  explicit FlightSplitter(const FlightSegmenterOptions& options) : segmenter_(options), table_(options.table) {}
   struct Step {
     SegmentInfo segment;       // the segmenter's verdict
     bool new_flight = false;   // reset everything

@@ -51,7 +51,7 @@ class OutlierFilterNode final : public Node {
                    .doc("Held-back observations searched for a new piece (>= confirm_count); older ones are rejected."))
         .param(ParamSpec::integer("old_confirm_count", d.old_confirm_count).range(1, 1000)
                    .doc("Consecutive observations fitting the old trajectory, after a rejected one, before it is trusted "
-                        "again (1: at once, the behaviour before the hand-outlier fix)."))
+                        "again (1: at once; 2 holds back a single stray detection, such as the hand, that happens to lie on the old trajectory)."))
         .param(ParamSpec::real("max_speed", d.max_speed).unit("m/s").range(0.1, 1000)
                    .doc("Largest speed of a new-piece hypothesis."))
         .param(ParamSpec::boolean("startup_bounce_consensus", d.startup_bounce_consensus)
@@ -67,11 +67,14 @@ class OutlierFilterNode final : public Node {
         .param(ParamSpec::real("flush_after", d.max_gap).unit("s").range(1e-3, 100)
                    .doc("Release what is buffered this long (run clock) after the last input."));
     domain_params::add_table_params(s);  // only surface_z matters here: the bounce-aware prediction's surface
+    s.rule([](const Params& p) { (void)OutlierFilter(options_from(p)); });
     return s;
   }
 
-  void configure(NodeContext& ctx) override {
-    const Params& p = ctx.params();
+  // The filter's options for validated parameters; the spec's rule builds the filter once, so an
+  // option it refuses (queue_size against degree, startup_count against queue_size, ...) is a
+  // validation error.
+  static OutlierFilterOptions options_from(const Params& p) {
     OutlierFilterOptions o;
     o.startup_count = static_cast<int>(p.integer("startup_count"));
     o.queue_size = static_cast<int>(p.integer("queue_size"));
@@ -88,12 +91,14 @@ class OutlierFilterNode final : public Node {
     o.ball_radius = p.real("ball_radius");
     o.surface_z = domain_params::table_from_params(p).surface_z;
     o.normal_restitution = p.real("normal_restitution");
+    return o;
+  }
+
+  void configure(NodeContext& ctx) override {
+    const Params& p = ctx.params();
+    const OutlierFilterOptions o = options_from(p);
     flush_after_ = Duration::seconds(p.real("flush_after"));
-    try {
-      filter_.emplace(o);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(ctx.name() + ": " + e.what());
-    }
+    filter_.emplace(o);  // the spec's rule built it once: nothing left to refuse
     ctx.on(kIn, [this, &ctx](const msg::BallObservation& o, Time stamp) { on_input(ctx, o, stamp); });
   }
 

@@ -20,20 +20,17 @@ class PolyFitNode final : public EstimatorNode {
         .param(ParamSpec::integer("degree", d.degree).range(1, 3).doc("Polynomial degree per axis (Algorithm 3: 2)."))
         .param(ParamSpec::integer("min_observations", d.min_observations).range(2, 1000)
                    .doc("No estimate until this many observations (> degree, <= window)."));
+    s.rule([](const Params& p) { (void)PolyFitNode().make_estimator(p); });  // what the library refuses
     return s;
   }
 
  protected:
-  std::unique_ptr<StateEstimator> make_estimator(const Params& p, const std::string& node) override {
+  std::unique_ptr<StateEstimator> make_estimator(const Params& p) override {
     PolynomialStateOptions o;
     o.window = static_cast<int>(p.integer("window"));
     o.degree = static_cast<int>(p.integer("degree"));
     o.min_observations = static_cast<int>(p.integer("min_observations"));
-    try {
-      return std::make_unique<PolynomialStateEstimator>(o);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(node + ": " + e.what());
-    }
+    return std::make_unique<PolynomialStateEstimator>(o);
   }
 };
 

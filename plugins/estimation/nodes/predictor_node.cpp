@@ -78,7 +78,7 @@ class PredictorNode final : public Node {
 
   void configure(NodeContext& ctx) override {
     const Params& p = ctx.params();
-    model_.emplace(model_from_params(p, ctx.name()));
+    model_.emplace(model_from_params(p));
     opts_.plane_x = p.real("plane_x");
     opts_.table = domain_params::table_from_params(p);
     opts_.step = p.real("step");
@@ -93,7 +93,7 @@ class PredictorNode final : public Node {
     sample_interval_ = p.real("sample_interval");
     opts_.record_samples = sample_interval_ > 0;
     min_conf_ = spin_filter.min_confidence;
-    bounce_model_ = bounce_model_from_params(p, model_->radius(), ctx.name());
+    bounce_model_ = bounce_model_from_params(p, model_->radius());
     opts_.bounce = bounce_model_.linear;  // every contact but the friction model's robot-half one
     detect_ = p.real("bounce_detect_speed");
     ctx.on(kSpin, [this](const msg::SpinEstimate& s, Time stamp) {

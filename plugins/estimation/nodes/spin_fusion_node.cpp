@@ -16,7 +16,7 @@
 // The same ports and parameter names as MagnusSpin's, so a graph switches between the three spin
 // sources by `type:` (graphs/sim_rally_spin_camera.yaml).
 //
-// Per flight (the observations' flights and bounces, as MagnusSpin's FlightBook):
+// Per flight (the observations' flights and bounces, as MagnusSpin's FlightSplitter):
 //  - The logo: the logo observations in the table frame (table_from_view * logo_view) are split
 //    into passes of the ball under the camera (LogoPassTracker: a gap of logo_pass_gap, or a
 //    bounce); the current pass is refitted on every logo observation (fit_logo_spin). A pass
@@ -135,7 +135,7 @@ class SpinFromLogoNode final : public Node {
     o.confidence_scale = p.real("confidence_scale");
     confidence_scale_ = o.confidence_scale;
     if constexpr (kFuse) magnus_scale_ = p.real("magnus_covariance_scale");
-    tracker_.emplace(p, ctx.name());
+    tracker_.emplace(p);
     passes_.emplace(o, p.real("logo_pass_gap"));
     with_observations_ = ctx.connected(kObservationsOptional.name);
     if (with_observations_)

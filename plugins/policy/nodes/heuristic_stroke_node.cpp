@@ -1,4 +1,4 @@
-// policy/HeuristicStroke — the hand-made stroke of dissertation Appendix B VI (issue 6 item 5).
+// policy/HeuristicStroke — the hand-made stroke of dissertation Appendix B VI.
 //   consumes  trajectory : topspin.PredictedTrajectory
 //             outcome    : topspin.StrokeOutcome (optional, ignored: declared so that
 //                          policy/HeuristicStroke and policy/LearnedStroke are interchangeable
@@ -45,23 +45,31 @@ class HeuristicStrokeNode final : public Node {
         .param(ParamSpec::real("roll_per_m_deg", 0.0).unit("deg/m").range(-360, 360).doc("Roll change per metre of hitting y."))
         .param(ParamSpec::real("speed", d.speed).unit("m/s").range(0.05, 5.0).doc("Racket speed toward the opponent (+x)."))
         .param(ParamSpec::real("ball_radius", 0.02).unit("m").range(0.0, 0.05)
-                   .doc("Racket centre = hitting point - radius * face normal."));
+                   .doc("Racket centre = hitting point - radius * face normal."))
+        .rule([](const Params& p) { options_from(p).validate(); });
+  }
+
+  // The options for validated parameters; validation checks them (a rule of the spec) before
+  // configure builds them again.
+  static HeuristicOptions options_from(const Params& p) {
+    HeuristicOptions o;
+    o.target = GoalVector(p.reals("target")[0], p.reals("target")[1]);
+    o.topspin_spin_y = p.real("topspin_spin_y");
+    o.topspin_pitch = deg_to_rad(p.real("topspin_pitch_deg"));
+    o.backspin_spin_y = p.real("backspin_spin_y");
+    o.backspin_pitch = deg_to_rad(p.real("backspin_pitch_deg"));
+    o.yaw_gain = p.real("yaw_gain");
+    o.yaw_offset = deg_to_rad(p.real("yaw_offset_deg"));
+    o.roll.offset = deg_to_rad(p.real("roll_deg"));
+    o.roll.per_metre = deg_to_rad(p.real("roll_per_m_deg"));
+    o.speed = p.real("speed");
+    return o;
   }
 
   void configure(NodeContext& ctx) override {
     const Params& p = ctx.params();
-    o_.target = GoalVector(p.reals("target")[0], p.reals("target")[1]);
-    o_.topspin_spin_y = p.real("topspin_spin_y");
-    o_.topspin_pitch = deg_to_rad(p.real("topspin_pitch_deg"));
-    o_.backspin_spin_y = p.real("backspin_spin_y");
-    o_.backspin_pitch = deg_to_rad(p.real("backspin_pitch_deg"));
-    o_.yaw_gain = p.real("yaw_gain");
-    o_.yaw_offset = deg_to_rad(p.real("yaw_offset_deg"));
-    o_.roll.offset = deg_to_rad(p.real("roll_deg"));
-    o_.roll.per_metre = deg_to_rad(p.real("roll_per_m_deg"));
-    o_.speed = p.real("speed");
+    o_ = options_from(p);  // valid: a rule of the spec
     radius_ = p.real("ball_radius");
-    validate_for_node(o_, ctx);
     auto stroke = [this](const msg::PredictedTrajectory& pred, const StateVector& state) {
       const HeuristicStrokeResult h = heuristic_stroke(state, o_);
       char note[96];
@@ -79,8 +87,8 @@ class HeuristicStrokeNode final : public Node {
   StrokeCounters counters_;
 };
 
-}  // namespace
+TOPSPIN_REGISTER_NODE(HeuristicStrokeNode);
 
-void register_heuristic_stroke(PluginRegistry& registry) { registry.add_node<HeuristicStrokeNode>(); }
+}  // namespace
 
 }  // namespace topspin::policy

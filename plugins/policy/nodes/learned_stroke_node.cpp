@@ -1,5 +1,5 @@
-// policy/LearnedStroke — the stroke policy that learns online from the referee (issue 7 item 3;
-// dissertation Appendix C: APRG, with PRG, DDPG and TD3 selectable).
+// policy/LearnedStroke — the stroke policy that learns online from the referee
+// (dissertation Appendix C: APRG, with PRG, DDPG and TD3 selectable).
 //   consumes  trajectory : topspin.PredictedTrajectory   predictions, refined during each flight
 //             outcome    : topspin.StrokeOutcome          the referee's verdict (optional input)
 //   produces  target     : topspin.StrokeTarget           one per prediction (same stamp)
@@ -23,6 +23,7 @@
 // hyperparameters, format version, checksum); loading at configure() from load_path, refusing
 // a corrupt file or one whose algorithm, layer sizes, activation or action box differ.
 #include <topspin/domain_params/table_params.h>
+#include <topspin/domain_params/torch_params.h>
 #include <topspin/plugin.h>
 
 #include <algorithm>
@@ -36,7 +37,7 @@
 #include "topspin/policy/online_learner.h"
 #include "topspin/robot/motion_planner.h"
 #include "topspin/robot/racket_frames.h"
-#include "topspin/robot/robot_model_params.h"
+#include "topspin/domain_params/robot_model_params.h"
 
 namespace topspin::policy {
 namespace {
@@ -173,129 +174,155 @@ class LearnedStrokeNode final : public Node {
         .param(ParamSpec::real("roll_deg", 0.0).unit("deg").range(-180, 180).doc("Racket roll (x angle) at y = 0."))
         .param(ParamSpec::real("roll_per_m_deg", 0.0).unit("deg/m").range(-360, 360).doc("Roll change per metre of hitting y."))
         .param(ParamSpec::real("ball_radius", 0.02).unit("m").range(0.0, 0.05).doc("Racket centre offset behind the ball centre."))
-        .param(ParamSpec::integer("seed", 0).min(0).doc("Seed of the networks and the exploration; 0: the node's graph seed."))
-        .param(ParamSpec::integer("torch_threads", 1).min(1).max(64).doc("libtorch intra-op threads (process-wide)."));
-    robot::add_robot_model_params(spec);
+        .param(ParamSpec::integer("seed", 0).min(0).doc("Seed of the networks and the exploration; 0: the node's graph seed."));
+    domain_params::add_torch_params(spec);
+    domain_params::add_robot_model_params(spec);
     domain_params::add_table_params(spec, /*surface_z_supported=*/false);  // the model base's return flight
+    spec.rule(check_params);
     return spec;
   }
 
-  void configure(NodeContext& ctx) override {
-    const Params& p = ctx.params();
-    const std::string& name = ctx.name();
+  // The learner's options for validated parameters (`graph_seed`: the node's seed, used when the
+  // parameter seed is 0), checked (LearnerOptions::validate).
+  static LearnerOptions learner_options_from(const Params& p, std::uint64_t graph_seed) {
     LearnerOptions o = default_options(algorithm_from_string(p.text("algorithm")));
-    try {
-      o.critic_hidden = layers_from(p.reals("critic_hidden"), name + ": critic_hidden");
-      o.actor_hidden = layers_from(p.reals("actor_hidden"), name + ": actor_hidden");
-      o.activation = activation_from_string(p.text("activation"));
-      o.critic_ensemble = static_cast<int>(p.integer("critic_ensemble"));
-      o.normalize_actions = p.boolean("normalize_actions");
-      o.critic_lr = p.real("critic_lr");
-      o.actor_lr = p.real("actor_lr");
-      o.batch_size = static_cast<int>(p.integer("batch_size"));
-      o.train_steps = static_cast<int>(p.integer("train_steps"));
-      o.warmup_episodes = static_cast<int>(p.integer("warmup_strokes"));
-      o.safe_action = action_from_degrees(p.reals("safe_action"));
-      o.box.lower = action_from_degrees(p.reals("box_lower"));
-      o.box.upper = action_from_degrees(p.reals("box_upper"));
-      o.warmup_noise = action_from_degrees(p.reals("warmup_noise"));
-      o.explore_noise = action_from_degrees(p.reals("explore_noise"));
-      o.post_opt_steps = o.algorithm == Algorithm::kAprg ? static_cast<int>(p.integer("post_opt_steps")) : 0;
-      o.post_opt_step = p.real("post_opt_step");
-      o.height_weight = p.real("height_weight");
-      const auto& gr = p.reals("goal_region");
-      o.goal_region.lower = GoalVector(gr[0], gr[1]);
-      o.goal_region.upper = GoalVector(gr[2], gr[3]);
-      o.goal_resample = parametrized_reward(o.algorithm) ? p.real("goal_resample") : 0.0;
-      o.policy_delay = static_cast<int>(p.integer("policy_delay"));
-      const std::int64_t seed = p.integer("seed");
-      o.seed = seed > 0 ? static_cast<std::uint64_t>(seed) : ctx.seed();
-      o.validate();
-    } catch (const std::invalid_argument& e) {
-      const std::string w = e.what();
-      throw std::invalid_argument(w.rfind(name, 0) == 0 ? w : name + ": " + w);
-    }
-    miss_is_failure_ = p.boolean("miss_is_failure");
-    late_miss_is_failure_ = p.boolean("late_miss_is_failure");
-    roll_.offset = deg_to_rad(p.real("roll_deg"));
-    roll_.per_metre = deg_to_rad(p.real("roll_per_m_deg"));
-    radius_ = p.real("ball_radius");
-    save_path_ = p.text("save_path");
-    set_torch_threads(static_cast<int>(p.integer("torch_threads")));
+    o.critic_hidden = layers_from(p.reals("critic_hidden"), "parameter 'critic_hidden'");
+    o.actor_hidden = layers_from(p.reals("actor_hidden"), "parameter 'actor_hidden'");
+    o.activation = activation_from_string(p.text("activation"));
+    o.critic_ensemble = static_cast<int>(p.integer("critic_ensemble"));
+    o.normalize_actions = p.boolean("normalize_actions");
+    o.critic_lr = p.real("critic_lr");
+    o.actor_lr = p.real("actor_lr");
+    o.batch_size = static_cast<int>(p.integer("batch_size"));
+    o.train_steps = static_cast<int>(p.integer("train_steps"));
+    o.warmup_episodes = static_cast<int>(p.integer("warmup_strokes"));
+    o.safe_action = action_from_degrees(p.reals("safe_action"));
+    o.box.lower = action_from_degrees(p.reals("box_lower"));
+    o.box.upper = action_from_degrees(p.reals("box_upper"));
+    o.warmup_noise = action_from_degrees(p.reals("warmup_noise"));
+    o.explore_noise = action_from_degrees(p.reals("explore_noise"));
+    o.post_opt_steps = o.algorithm == Algorithm::kAprg ? static_cast<int>(p.integer("post_opt_steps")) : 0;
+    o.post_opt_step = p.real("post_opt_step");
+    o.height_weight = p.real("height_weight");
+    const auto& gr = p.reals("goal_region");
+    o.goal_region.lower = GoalVector(gr[0], gr[1]);
+    o.goal_region.upper = GoalVector(gr[2], gr[3]);
+    o.goal_resample = parametrized_reward(o.algorithm) ? p.real("goal_resample") : 0.0;
+    o.policy_delay = static_cast<int>(p.integer("policy_delay"));
+    const std::int64_t seed = p.integer("seed");
+    o.seed = seed > 0 ? static_cast<std::uint64_t>(seed) : graph_seed;
+    o.validate();
+    return o;
+  }
 
-    OnlineLearnerOptions ol;
-    ol.goals = goals_from_param(p.reals("goals"), name);
-    commit_ = p.real("commit_before_hit");
-    referee_goals_ = p.boolean("referee_goals");
-    ol.goal_per_outcome = referee_goals_;
-    extrapolate_out_ = p.boolean("extrapolate_out");
-    ol.state_clip_sigma = p.real("state_clip_sigma");
-    {
-      const auto& m = p.reals("state_components");
-      for (int i = 0; i < kStateDim; ++i) {
-        if (m[static_cast<std::size_t>(i)] != 0.0 && m[static_cast<std::size_t>(i)] != 1.0)
-          throw std::invalid_argument(name + ": state_components are 0 or 1");
-        ol.state_mask(i) = m[static_cast<std::size_t>(i)];
-      }
-    }
-    // The physical model of the return: the model base's stroke and the later hit.
+  // The model of the return (the model base's stroke, the later hit) for validated parameters,
+  // aiming at the mean of `goals`.
+  static ModelStrokeOptions return_model_from(const Params& p, const std::vector<GoalVector>& goals) {
     ModelStrokeOptions model;
     model.speeds = p.reals("model_speeds");
     model.table = domain_params::table_from_params(p);
     model.flight.k_d_override = p.real("model_k_d");
     model.flight.k_m_override = p.real("model_k_m");
     model.flight.gravity = p.real("model_gravity");
-    model.flight.radius = radius_;
-    model.rubber.radius = radius_;
+    model.flight.radius = p.real("ball_radius");
+    model.rubber.radius = p.real("ball_radius");
     model.min_hit_height = p.real("min_hit_height");
     model.max_hit_delay = p.real("max_hit_delay");
     model.min_hit_height_band = p.real("min_hit_height_band");
-    {
-      GoalVector mean = GoalVector::Zero();
-      for (const auto& g : ol.goals) mean += g;
-      model.target = mean / static_cast<double>(ol.goals.size());
+    GoalVector mean = GoalVector::Zero();
+    for (const auto& g : goals) mean += g;
+    model.target = mean / static_cast<double>(goals.size());
+    return model;
+  }
+
+  // The base heuristic's options for validated parameters, aiming at `target`.
+  static HeuristicOptions base_heuristic_from(const Params& p, const GoalVector& target) {
+    HeuristicOptions h;
+    h.target = target;
+    h.topspin_spin_y = p.real("topspin_spin_y");
+    h.topspin_pitch = deg_to_rad(p.real("topspin_pitch_deg"));
+    h.backspin_spin_y = p.real("backspin_spin_y");
+    h.backspin_pitch = deg_to_rad(p.real("backspin_pitch_deg"));
+    h.yaw_gain = p.real("yaw_gain");
+    h.speed = p.real("speed");
+    return h;
+  }
+
+  // Every rule over the parameters that configure() relies on: validation runs it, so a graph
+  // that validates builds this node.
+  static void check_params(const Params& p) {
+    const LearnerOptions o = learner_options_from(p, 1);
+    const std::vector<GoalVector> goals = goals_from_param(p.reals("goals"));
+    for (double m : p.reals("state_components"))
+      if (m != 0.0 && m != 1.0) throw std::invalid_argument("parameter 'state_components': each is 0 or 1");
+    const ModelStrokeOptions model = return_model_from(p, goals);
+    model.validate();
+    if (p.boolean("reach_check")) {
+      try {
+        const domain::RobotModel robot = domain_params::robot_model_from_params(p);
+        (void)robot::MotionPlanner(robot, robot::default_motion_planner_options(robot));
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(std::string("reach_check: ") + e.what());
+      }
     }
-    validate_for_node(model, ctx);
+    if (const std::string base = p.text("base"); base != "none") {
+      if (base == "heuristic") base_heuristic_from(p, model.target).validate();
+      ActionBox box;
+      box.lower = action_from_degrees(p.reals("absolute_box_lower"));
+      box.upper = action_from_degrees(p.reals("absolute_box_upper"));
+      box.validate();
+      if (box.lower(kSpeed) < 0) throw std::invalid_argument("parameter 'absolute_box_lower': the speed bound must be >= 0");
+    } else if (o.box.lower(kSpeed) < 0) {
+      throw std::invalid_argument("parameter 'box_lower': the racket speed bound must be >= 0 (base none: absolute actions)");
+    }
+    if (p.text("mode") == "frozen" && p.text("load_path").empty())
+      throw std::invalid_argument("parameter 'mode' = frozen needs parameter 'load_path'");
+  }
+
+  void configure(NodeContext& ctx) override {
+    const Params& p = ctx.params();
+    const LearnerOptions o = learner_options_from(p, ctx.seed());  // valid: check_params, a rule of the spec
+    miss_is_failure_ = p.boolean("miss_is_failure");
+    late_miss_is_failure_ = p.boolean("late_miss_is_failure");
+    roll_.offset = deg_to_rad(p.real("roll_deg"));
+    roll_.per_metre = deg_to_rad(p.real("roll_per_m_deg"));
+    radius_ = p.real("ball_radius");
+    save_path_ = p.text("save_path");
+    set_torch_threads(domain_params::torch_threads_from_params(p));
+
+    OnlineLearnerOptions ol;
+    ol.goals = goals_from_param(p.reals("goals"));
+    commit_ = p.real("commit_before_hit");
+    referee_goals_ = p.boolean("referee_goals");
+    ol.goal_per_outcome = referee_goals_;
+    extrapolate_out_ = p.boolean("extrapolate_out");
+    ol.state_clip_sigma = p.real("state_clip_sigma");
+    {
+      const auto& m = p.reals("state_components");  // each 0 or 1: check_params
+      for (int i = 0; i < kStateDim; ++i) ol.state_mask(i) = m[static_cast<std::size_t>(i)];
+    }
+    // The physical model of the return: the model base's stroke and the later hit.
+    const ModelStrokeOptions model = return_model_from(p, ol.goals);
     later_ = model;
     if (p.boolean("reach_check")) {
       reach_step_ = p.real("reach_step");
       max_reach_delay_ = p.real("max_reach_delay");
-      try {
-        robot_ = std::make_unique<domain::RobotModel>(robot::robot_model_from_params(p));
-        const robot::MotionPlannerOptions po = robot::default_motion_planner_options(*robot_);
-        ready_q_ = po.ready_q;
-        reach_ = std::make_unique<robot::MotionPlanner>(*robot_, po);
-      } catch (const std::exception& e) {
-        throw std::invalid_argument(name + ": reach_check: " + e.what());
-      }
+      robot_ = std::make_unique<domain::RobotModel>(domain_params::robot_model_from_params(p));
+      const robot::MotionPlannerOptions po = robot::default_motion_planner_options(*robot_);
+      ready_q_ = po.ready_q;
+      reach_ = std::make_unique<robot::MotionPlanner>(*robot_, po);
     }
     if (const std::string base = p.text("base"); base != "none") {
       // The base stroke aims at the mean goal of the schedule; executed strokes are clamped
       // into absolute_box.
       ol.absolute_box.lower = action_from_degrees(p.reals("absolute_box_lower"));
       ol.absolute_box.upper = action_from_degrees(p.reals("absolute_box_upper"));
-      try {
-        if (base == "heuristic") {
-          HeuristicOptions h;
-          h.target = model.target;
-          h.topspin_spin_y = p.real("topspin_spin_y");
-          h.topspin_pitch = deg_to_rad(p.real("topspin_pitch_deg"));
-          h.backspin_spin_y = p.real("backspin_spin_y");
-          h.backspin_pitch = deg_to_rad(p.real("backspin_pitch_deg"));
-          h.yaw_gain = p.real("yaw_gain");
-          h.speed = p.real("speed");
-          h.validate();
-          ol.base_policy = [h](const StateVector& s) { return heuristic_stroke(s, h).action; };
-        } else {
-          ol.base_policy = [model](const StateVector& s) { return model_stroke(s, model).action; };
-        }
-        ol.absolute_box.validate();
-        if (ol.absolute_box.lower(kSpeed) < 0) throw std::invalid_argument("absolute_box: the speed bound must be >= 0");
-      } catch (const std::invalid_argument& e) {
-        throw std::invalid_argument(name + ": " + e.what());
+      if (base == "heuristic") {
+        const HeuristicOptions h = base_heuristic_from(p, model.target);
+        ol.base_policy = [h](const StateVector& s) { return heuristic_stroke(s, h).action; };
+      } else {
+        ol.base_policy = [model](const StateVector& s) { return model_stroke(s, model).action; };
       }
-    } else if (o.box.lower(kSpeed) < 0) {
-      throw std::invalid_argument(name + ": box_lower: the racket speed bound must be >= 0 (base none: absolute actions)");
     }
     ol.exploration_seed = o.seed ^ 0xE5A1ull;
     const std::string mode = p.text("mode"), training = p.text("training");
@@ -305,14 +332,9 @@ class LearnedStrokeNode final : public Node {
     mode_text_ = mode == "frozen" ? "frozen" : (ol.mode == OnlineLearnerOptions::Mode::kSynchronous ? "synchronous" : "background");
 
     const std::string& load = p.text("load_path");
-    if (mode == "frozen" && load.empty()) throw std::invalid_argument(name + ": mode frozen needs load_path");
     std::unique_ptr<Learner> learner;
     if (!load.empty()) {
-      try {
-        learner = Learner::load(load, &o);
-      } catch (const std::exception& e) {
-        throw std::runtime_error(name + ": " + e.what());
-      }
+      learner = Learner::load(load, &o);  // a refusal names the file
       ctx.log().info("loaded policy {} ({} episodes, {} updates)", load, learner->episodes(), learner->updates());
     } else {
       learner = std::make_unique<Learner>(o);
@@ -534,8 +556,8 @@ class LearnedStrokeNode final : public Node {
   Time last_synthetic_time_;
 };
 
-}  // namespace
+TOPSPIN_REGISTER_NODE(LearnedStrokeNode);
 
-void register_learned_stroke(PluginRegistry& registry) { registry.add_node<LearnedStrokeNode>(); }
+}  // namespace
 
 }  // namespace topspin::policy

@@ -70,36 +70,44 @@ class ModelStrokeNode final : public Node {
         .param(ParamSpec::real("ball_radius", 0.02).unit("m").range(0.0, 0.05)
                    .doc("Racket centre = hitting point - radius * face normal."));
     domain_params::add_table_params(s, /*surface_z_supported=*/false);  // the return's flight: net, landing
+    s.rule([](const Params& p) { options_from(p).validate(); });
     return s;
+  }
+
+  // The options for validated parameters; validation checks them (a rule of the spec) before
+  // configure builds them again.
+  static ModelStrokeOptions options_from(const Params& p) {
+    ModelStrokeOptions o;
+    o.target = GoalVector(p.reals("target")[0], p.reals("target")[1]);
+    o.speeds = p.reals("speeds");
+    o.table = domain_params::table_from_params(p);
+    o.rubber.restitution = p.real("rubber_restitution");
+    o.rubber.restitution_slope = p.real("rubber_restitution_slope");
+    o.rubber.min_restitution = p.real("rubber_min_restitution");
+    o.rubber.friction = p.real("rubber_friction");
+    o.rubber.tangential_restitution = p.real("rubber_tangential_restitution");
+    o.rubber.radius = p.real("ball_radius");
+    o.flight.k_d_override = p.real("k_d");
+    o.flight.k_m_override = p.real("k_m");
+    o.flight.gravity = p.real("gravity");
+    o.flight.radius = p.real("ball_radius");
+    o.net_clearance = p.real("net_clearance");
+    o.yaw_min = deg_to_rad(p.reals("yaw_range_deg")[0]);
+    o.yaw_max = deg_to_rad(p.reals("yaw_range_deg")[1]);
+    o.pitch_min = deg_to_rad(p.reals("pitch_range_deg")[0]);
+    o.pitch_max = deg_to_rad(p.reals("pitch_range_deg")[1]);
+    o.roll.offset = deg_to_rad(p.real("roll_deg"));
+    o.roll.per_metre = deg_to_rad(p.real("roll_per_m_deg"));
+    o.min_hit_height = p.real("min_hit_height");
+    o.max_hit_delay = p.real("max_hit_delay");
+    o.min_hit_height_band = p.real("min_hit_height_band");
+    return o;
   }
 
   void configure(NodeContext& ctx) override {
     const Params& p = ctx.params();
-    o_.target = GoalVector(p.reals("target")[0], p.reals("target")[1]);
-    o_.speeds = p.reals("speeds");
-    o_.table = domain_params::table_from_params(p);
-    o_.rubber.restitution = p.real("rubber_restitution");
-    o_.rubber.restitution_slope = p.real("rubber_restitution_slope");
-    o_.rubber.min_restitution = p.real("rubber_min_restitution");
-    o_.rubber.friction = p.real("rubber_friction");
-    o_.rubber.tangential_restitution = p.real("rubber_tangential_restitution");
-    o_.rubber.radius = p.real("ball_radius");
-    o_.flight.k_d_override = p.real("k_d");
-    o_.flight.k_m_override = p.real("k_m");
-    o_.flight.gravity = p.real("gravity");
-    o_.flight.radius = p.real("ball_radius");
-    o_.net_clearance = p.real("net_clearance");
-    o_.yaw_min = deg_to_rad(p.reals("yaw_range_deg")[0]);
-    o_.yaw_max = deg_to_rad(p.reals("yaw_range_deg")[1]);
-    o_.pitch_min = deg_to_rad(p.reals("pitch_range_deg")[0]);
-    o_.pitch_max = deg_to_rad(p.reals("pitch_range_deg")[1]);
-    o_.roll.offset = deg_to_rad(p.real("roll_deg"));
-    o_.roll.per_metre = deg_to_rad(p.real("roll_per_m_deg"));
-    o_.min_hit_height = p.real("min_hit_height");
-    o_.max_hit_delay = p.real("max_hit_delay");
-    o_.min_hit_height_band = p.real("min_hit_height_band");
+    o_ = options_from(p);  // valid: a rule of the spec
     radius_ = p.real("ball_radius");
-    validate_for_node(o_, ctx);
     auto stroke = [this](const msg::PredictedTrajectory& pred, const StateVector& state) {
       const std::optional<double> previous =
           pred.flight >= 0 && pred.flight == later_flight_ ? std::optional<double>(later_delay_) : std::nullopt;
@@ -145,8 +153,8 @@ class ModelStrokeNode final : public Node {
   double later_delay_ = 0;
 };
 
-}  // namespace
+TOPSPIN_REGISTER_NODE(ModelStrokeNode);
 
-void register_model_stroke(PluginRegistry& registry) { registry.add_node<ModelStrokeNode>(); }
+}  // namespace
 
 }  // namespace topspin::policy

@@ -1,4 +1,4 @@
-// Registration functions of the policy plugin's nodes (one translation unit each).
+// What the policy plugin's nodes share: the rule-based strokes' ports and wiring.
 #pragma once
 
 #include <topspin/plugin.h>
@@ -46,20 +46,5 @@ void publish_stroke_per_prediction(NodeContext& ctx, const Input<msg::PredictedT
     ++counters.targets;
   });
 }
-
-// Runs `validate` and rethrows its std::invalid_argument with the node's name in front.
-template <class Options>
-void validate_for_node(const Options& options, const NodeContext& ctx) {
-  try {
-    options.validate();
-  } catch (const std::exception& e) {
-    throw std::invalid_argument(ctx.name() + ": " + e.what());
-  }
-}
-
-void register_heuristic_stroke(PluginRegistry& registry);
-void register_model_stroke(PluginRegistry& registry);
-void register_learned_stroke(PluginRegistry& registry);
-void register_one_step_world(PluginRegistry& registry);
 
 }  // namespace topspin::policy

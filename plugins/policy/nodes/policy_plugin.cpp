@@ -1,16 +1,12 @@
 // The "policy" plugin: stroke policies (heuristic and learned), the one-step world node and the
-// learn-* commands. See docs/learning.md.
+// learn-* commands. Each node registers itself (TOPSPIN_REGISTER_NODE in its own file); this
+// file adds the commands. See docs/learning.md.
 #include <topspin/plugin.h>
 
-#include "policy_nodes.h"
 #include "topspin/policy/commands.h"
 #include "topspin/policy/drill_curves.h"
 
 TOPSPIN_PLUGIN("policy", "0.1.0") {
-  topspin::policy::register_heuristic_stroke(registry);
-  topspin::policy::register_model_stroke(registry);
-  topspin::policy::register_learned_stroke(registry);
-  topspin::policy::register_one_step_world(registry);
   registry.add_command("learn-compare",
                        "train APRG, PRG, DDPG and TD3 on the same seeds over the one-step simulation; comparison table",
                        &topspin::policy::learn_compare_command);
