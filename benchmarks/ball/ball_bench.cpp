@@ -1,4 +1,4 @@
-// Google Benchmark for the ball physics and the estimators. Targets (issue 3):
+// Google Benchmark for the ball physics and the estimators. Targets:
 //   BM_PredictToPlane/record:1   a ~1 s flight to the hitting plane, RK4 at 1 ms   <= 50 us
 //   BM_Update<ekf>, BM_Update<polynomial>   per observation                      <= 10 us
 //   BM_Update<lm> (window full, 30 observations)                                 <= 1 ms

@@ -1,4 +1,4 @@
-// Speed of the stroke policies. Targets (issue 7): one suggestion <= 1 ms (APRG with its
+// Speed of the stroke policies. Targets: one suggestion <= 1 ms (APRG with its
 // post-optimisation, and PRG), one update between strokes <= 100 ms; each benchmark reports
 // its target as the counter "target_ms" (absolute targets: the baseline is the target itself).
 // Wall time and CPU time are both printed; on a loaded machine the CPU column is the cost.

@@ -1,5 +1,5 @@
 // Compute time of the trajectory generator per call for 6 axes (target: typical <= 10 us,
-// p99.9 <= 100 us, issue 5), with the latency distribution over many seeded random cases:
+// p99.9 <= 100 us), with the latency distribution over many seeded random cases:
 //   Random:  states and targets anywhere inside the KR6 R900 sixx limits, target velocities up to
 //            the limits (a third at exactly +-V);
 //   Replan:  the every-4-ms update of a running stroke: from the state 4 ms into the previous

@@ -1,5 +1,5 @@
 // policy/ModelStroke is called for every prediction (150 Hz per camera rate in the rally), and
-// policy inference should stay <= 1 ms per suggestion (issue 7); the heuristic is the baseline.
+// policy inference should stay <= 1 ms per suggestion; the heuristic is the baseline.
 #include <benchmark/benchmark.h>
 
 #include "topspin/policy/heuristic_stroke.h"

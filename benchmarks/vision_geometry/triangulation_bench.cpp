@@ -1,5 +1,5 @@
 // Triangulation speed: 4 (and 2, 5) views of the default rig with 0.5 px noise, iterative
-// (target <= 20 us for 4 views, issue 4) against the linear DLT baseline in the same run.
+// (target <= 20 us for 4 views) against the linear DLT baseline in the same run.
 // The full call is measured: undistortion of every pixel, solves, gating, reprojection errors.
 #include <benchmark/benchmark.h>
 

@@ -1,4 +1,4 @@
-// Speed of the ball detectors and of the renderer (issue 4 targets), on this machine, with the
+// Speed of the ball detectors and of the renderer, on this machine, with the
 // baseline in the same run.
 //
 // Detectors (dissertation section 3.1 / Table 4.1: updated 0.15 ms per 160x160 ROI and 0.9 ms per
@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "topspin/vision/detector_2018.h"
-#include "topspin/vision/detector_updated.h"
+#include "topspin/vision/detector_red_difference.h"
 #include "topspin/vision/render/eval_set.h"
 #include "topspin/vision/render/rig_renderer.h"
 
@@ -121,10 +121,10 @@ void BM_Detect(benchmark::State& state, bool roi) {
 }
 
 void BM_Detector2018_Roi(benchmark::State& s) { BM_Detect<BallDetector2018, Detector2018Options>(s, true); }
-void BM_DetectorUpdated_Roi(benchmark::State& s) { BM_Detect<UpdatedBallDetector, UpdatedDetectorOptions>(s, true); }
+void BM_DetectorUpdated_Roi(benchmark::State& s) { BM_Detect<RedDifferenceBallDetector, UpdatedDetectorOptions>(s, true); }
 void BM_Detector2018_WholeImage(benchmark::State& s) { BM_Detect<BallDetector2018, Detector2018Options>(s, false); }
 void BM_DetectorUpdated_WholeImage(benchmark::State& s) {
-  BM_Detect<UpdatedBallDetector, UpdatedDetectorOptions>(s, false);
+  BM_Detect<RedDifferenceBallDetector, UpdatedDetectorOptions>(s, false);
 }
 BENCHMARK(BM_Detector2018_Roi)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 BENCHMARK(BM_DetectorUpdated_Roi)->Unit(benchmark::kMillisecond)->MinTime(1.0);

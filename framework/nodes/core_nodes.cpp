@@ -10,7 +10,7 @@
 #include <algorithm>
 #include <map>
 
-#include "core_nodes.h"
+#include "topspin/plugin.h"
 
 namespace topspin::core {
 namespace {
@@ -251,15 +251,13 @@ class Synchronizer final : public Node {
   std::uint64_t published_ = 0, dropped_ = 0, dropped_messages_ = 0;
 };
 
-}  // namespace
+TOPSPIN_REGISTER_NODE(Relay);
+TOPSPIN_REGISTER_NODE(Ticker);
+TOPSPIN_REGISTER_NODE(Delay);
+TOPSPIN_REGISTER_NODE(Counter);
+TOPSPIN_REGISTER_NODE(NullSink);
+TOPSPIN_REGISTER_NODE(Synchronizer);
 
-void register_flow_nodes(PluginRegistry& registry) {
-  registry.add_node<Relay>();
-  registry.add_node<Ticker>();
-  registry.add_node<Delay>();
-  registry.add_node<Counter>();
-  registry.add_node<NullSink>();
-  registry.add_node<Synchronizer>();
-}
+}  // namespace
 
 }  // namespace topspin::core

@@ -14,7 +14,7 @@
 // closed in stop().
 #include <fstream>
 
-#include "recording_nodes.h"
+#include "topspin/plugin.h"
 
 namespace topspin::core {
 namespace {
@@ -114,8 +114,8 @@ class CsvSink final : public Node {
   std::uint64_t rows_ = 0;
 };
 
-}  // namespace
+TOPSPIN_REGISTER_NODE(CsvSink);
 
-void register_csv_sink(PluginRegistry& registry) { registry.add_node<CsvSink>(); }
+}  // namespace
 
 }  // namespace topspin::core

@@ -19,7 +19,7 @@
 #include <chrono>
 #include <unordered_map>
 
-#include "recording_nodes.h"
+#include "topspin/plugin.h"
 #include "topspin/mcap.h"
 
 namespace topspin::core {
@@ -202,16 +202,8 @@ class Recorder final : public Node {
   std::uint64_t origin_ = 0;  // ns since the epoch of run time 0
 };
 
+TOPSPIN_REGISTER_NODE(Recorder);
+
 }  // namespace
 
-void register_recorder(PluginRegistry& registry) { registry.add_node<Recorder>(); }
-
 }  // namespace topspin::core
-
-namespace topspin {
-void register_recording_nodes(PluginRegistry& registry) {
-  core::register_recorder(registry);
-  core::register_replay(registry);
-  core::register_csv_sink(registry);
-}
-}  // namespace topspin

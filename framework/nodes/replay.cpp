@@ -21,7 +21,7 @@
 #include <cmath>
 #include <set>
 
-#include "recording_nodes.h"
+#include "topspin/plugin.h"
 #include "topspin/mcap.h"
 
 namespace topspin::core {
@@ -218,8 +218,8 @@ class Replay final : public Node {
   bool truncated_ = false;
 };
 
-}  // namespace
+TOPSPIN_REGISTER_NODE(Replay);
 
-void register_replay(PluginRegistry& registry) { registry.add_node<Replay>(); }
+}  // namespace
 
 }  // namespace topspin::core

@@ -101,7 +101,6 @@ struct NodeRuntime final : NodeContext {
   std::atomic<int> state{0};
   std::mutex work_mutex;
   std::deque<std::function<void()>> work;  // timer ticks and calls due now
-  std::size_t next_edge = 0;               // round-robin start among input edges
   std::vector<EdgeRuntime*> in_edges;
 
   // NodeContext

@@ -24,10 +24,10 @@ topspin_add_test(robot_nodes_soak_test
   LABELS robot_nodes soak
   TIMEOUT 1200)
 add_dependencies(robot_nodes_soak_test topspin_plugin_robot topspin_plugin_core)
-if(TARGET topspin-ch45)
+if(TARGET topspin-motion-experiments)
   topspin_add_test(robot_nodes_ch45_test
     SOURCES ch45_test.cpp
     LIBRARIES nlohmann_json::nlohmann_json
     LABELS robot_nodes)
-  add_dependencies(robot_nodes_ch45_test topspin-ch45 topspin_plugin_robot topspin_plugin_core)
+  add_dependencies(robot_nodes_ch45_test topspin-motion-experiments topspin_plugin_robot topspin_plugin_core)
 endif()

@@ -1,4 +1,4 @@
-// topspin-ch45 (the chapter 4.5 runner) in its quick mode: it runs the graphs/ch45_*.yaml
+// topspin-motion-experiments (the chapter 4.5 runner) in its quick mode: it runs the graphs/ch45_*.yaml
 // experiments for EKI, Cartesian RSI and joint RSI, prints the tables and writes the results and
 // the Fig. 4.9 plot. Checks the qualitative findings the dissertation reports (ch. 4.5) on our
 // simulator: EKI is the fastest to a zero-velocity target, RSI reaches a wanted velocity far more
@@ -21,7 +21,7 @@ namespace {
 TEST(Ch45Runner, QuickRunPrintsTablesAndWritesResults) {
   const std::string dir = std::string(TOPSPIN_BINARY_DIR) + "/tests/robot_nodes_ch45_" + std::to_string(::getpid());
   std::filesystem::remove_all(dir);
-  const std::string cmd = std::string(TOPSPIN_BINARY_DIR) + "/bin/topspin-ch45 --quick --out " + dir + " > " + dir + ".txt 2>&1";
+  const std::string cmd = std::string(TOPSPIN_BINARY_DIR) + "/bin/topspin-motion-experiments --quick --out " + dir + " > " + dir + ".txt 2>&1";
   const int rc = std::system(cmd.c_str());
   std::stringstream printed;
   printed << std::ifstream(dir + ".txt").rdbuf();
@@ -79,7 +79,7 @@ TEST(Ch45Runner, QuickRunPrintsTablesAndWritesResults) {
 }
 
 TEST(Ch45Runner, BadArgumentsExitWithTwo) {
-  const std::string cmd = std::string(TOPSPIN_BINARY_DIR) + "/bin/topspin-ch45 --trials 0 > /dev/null 2>&1";
+  const std::string cmd = std::string(TOPSPIN_BINARY_DIR) + "/bin/topspin-motion-experiments --trials 0 > /dev/null 2>&1";
   const int rc = std::system(cmd.c_str());
   EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 2);
 }

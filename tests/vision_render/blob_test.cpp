@@ -11,7 +11,7 @@
 #include "topspin/vision/blob_extraction.h"
 #include "topspin/vision/blob_ranking.h"
 #include "topspin/vision/blob_shape.h"
-#include "topspin/vision/detector_updated.h"
+#include "topspin/vision/detector_red_difference.h"
 
 namespace topspin::vision {
 namespace {

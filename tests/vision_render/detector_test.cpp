@@ -9,7 +9,7 @@
 
 #include "synthetic_frames.h"
 #include "topspin/vision/detector_2018.h"
-#include "topspin/vision/detector_updated.h"
+#include "topspin/vision/detector_red_difference.h"
 
 namespace topspin::vision {
 namespace {
@@ -38,7 +38,7 @@ cv::Mat frame_with_ball(int frame, std::uint64_t seed_base = 1) {
 }
 
 TEST(UpdatedDetector, WarmsUpThenFindsMovingBallWithSubPixelAccuracy) {
-  UpdatedBallDetector det("cam0");
+  RedDifferenceBallDetector det("cam0");
   double max_err = 0;
   for (int n = 0; n < 30; ++n) {
     const DetectionResult r = det.detect(frame_with_ball(n), n * kDt);
@@ -58,7 +58,7 @@ TEST(UpdatedDetector, WarmsUpThenFindsMovingBallWithSubPixelAccuracy) {
 }
 
 TEST(UpdatedDetector, StaticBallGivesNoDetection) {
-  UpdatedBallDetector det("cam0");
+  RedDifferenceBallDetector det("cam0");
   for (int n = 0; n < 12; ++n) {
     cv::Mat img = noisy_background(kW, kH, 50 + n);
     draw_disc(img, {300.4, 200.7}, 6.0, kBallBgr);
@@ -70,7 +70,7 @@ TEST(UpdatedDetector, StaticBallGivesNoDetection) {
 }
 
 TEST(UpdatedDetector, RejectsLargeRedRacketAndThinOrangeBarButKeepsBall) {
-  UpdatedBallDetector det("cam0");
+  RedDifferenceBallDetector det("cam0");
   for (int n = 0; n < 14; ++n) {
     cv::Mat img = noisy_background(kW, kH, 70 + n);
     // Moving red racket blade (60 x 55 px): too large.
@@ -91,7 +91,7 @@ TEST(UpdatedDetector, RejectsLargeRedRacketAndThinOrangeBarButKeepsBall) {
 }
 
 TEST(UpdatedDetector, PrefersOrangeBallOverPaleSkinBlobOfSameSize) {
-  UpdatedBallDetector det("cam0");
+  RedDifferenceBallDetector det("cam0");
   for (int n = 0; n < 10; ++n) {
     cv::Mat img = noisy_background(kW, kH, 90 + n);
     draw_disc(img, {150.0 + 6 * n, 300.0}, 6.5, testing::kSkinBgr);  // knuckle-sized skin blob
@@ -109,8 +109,8 @@ TEST(UpdatedDetector, PrefersOrangeBallOverPaleSkinBlobOfSameSize) {
 TEST(UpdatedDetector, TracksInRoiAndMatchesFullFrameSearch) {
   DetectorCommonOptions no_roi;
   no_roi.use_roi = false;
-  UpdatedBallDetector with_roi("cam0");
-  UpdatedBallDetector full("cam0", with_common(no_roi));
+  RedDifferenceBallDetector with_roi("cam0");
+  RedDifferenceBallDetector full("cam0", with_common(no_roi));
   int roi_frames = 0;
   for (int n = 0; n < 30; ++n) {
     const cv::Mat img = frame_with_ball(n, 3);
@@ -137,7 +137,7 @@ TEST(UpdatedDetector, TracksInRoiAndMatchesFullFrameSearch) {
 }
 
 TEST(UpdatedDetector, FallsBackToWholeImageWhenBallLeavesRoi) {
-  UpdatedBallDetector det("cam0");
+  RedDifferenceBallDetector det("cam0");
   for (int n = 0; n < 12; ++n) det.detect(frame_with_ball(n, 4), n * kDt);
   // The ball reappears far away from the prediction.
   for (int n = 12; n < 20; ++n) {
@@ -157,7 +157,7 @@ TEST(UpdatedDetector, WithoutRetryDropsTrackAfterMaxMissedFrames) {
   DetectorCommonOptions common;
   common.retry_full_frame_on_roi_miss = false;
   common.roi.max_missed_frames = 2;
-  UpdatedBallDetector det("cam0", with_common(common));
+  RedDifferenceBallDetector det("cam0", with_common(common));
   for (int n = 0; n < 12; ++n) det.detect(frame_with_ball(n, 5), n * kDt);
   std::vector<DetectionResult> after;
   for (int n = 12; n < 18; ++n) {
@@ -180,7 +180,7 @@ TEST(UpdatedDetector, BadFramesGiveStatusNamingCameraAndFrameAndAreSkipped) {
   DetectorCommonOptions common;
   common.expected_width = kW;
   common.expected_height = kH;
-  UpdatedBallDetector det("cam7", with_common(common));
+  RedDifferenceBallDetector det("cam7", with_common(common));
   int good = 0;
   auto feed_good = [&](double t) { return det.detect(frame_with_ball(good++, 6), t); };
   feed_good(0.0);
@@ -213,7 +213,7 @@ TEST(UpdatedDetector, BadFramesGiveStatusNamingCameraAndFrameAndAreSkipped) {
 }
 
 TEST(UpdatedDetector, SizeChangeWithoutCalibrationIsRejected) {
-  UpdatedBallDetector det("cam1");
+  RedDifferenceBallDetector det("cam1");
   det.detect(frame_with_ball(0), 0.0);
   const auto r = det.detect(noisy_background(320, 240, 1), kDt);
   EXPECT_EQ(r.status, DetectionStatus::kBadFrame);
@@ -226,13 +226,13 @@ TEST(UpdatedDetector, SizeChangeWithoutCalibrationIsRejected) {
 TEST(UpdatedDetector, InvalidOptionsThrow) {
   UpdatedDetectorOptions o;
   o.ranking.area = RankRange{10, 5, 100, 200};
-  EXPECT_THROW(UpdatedBallDetector("c", o), std::invalid_argument);
+  EXPECT_THROW(RedDifferenceBallDetector("c", o), std::invalid_argument);
   UpdatedDetectorOptions g;
   g.common.frame_gap = 0;
-  EXPECT_THROW(UpdatedBallDetector("c", g), std::invalid_argument);
+  EXPECT_THROW(RedDifferenceBallDetector("c", g), std::invalid_argument);
   UpdatedDetectorOptions t;
   t.red_difference_threshold = 300;
-  EXPECT_THROW(UpdatedBallDetector("c", t), std::invalid_argument);
+  EXPECT_THROW(RedDifferenceBallDetector("c", t), std::invalid_argument);
 }
 
 TEST(UpdatedDetector, SharedBufferNeedsCopyFrames) {
@@ -241,8 +241,8 @@ TEST(UpdatedDetector, SharedBufferNeedsCopyFrames) {
   cv::Mat buffer(kH, kW, CV_8UC3);
   DetectorCommonOptions copy;
   copy.copy_frames = true;
-  UpdatedBallDetector aliasing("cam0");
-  UpdatedBallDetector copying("cam0", with_common(copy));
+  RedDifferenceBallDetector aliasing("cam0");
+  RedDifferenceBallDetector copying("cam0", with_common(copy));
   for (int n = 0; n < 10; ++n) {
     frame_with_ball(n, 8).copyTo(buffer);
     const auto a = aliasing.detect(buffer, n * kDt);
@@ -261,8 +261,8 @@ TEST(Detectors, IndependentInstancesGiveIdenticalResultsOnParallelThreads) {
   };
   std::vector<std::unique_ptr<BallDetector>> seq, par;
   for (int i = 0; i < 4; ++i) {
-    seq.push_back(std::make_unique<UpdatedBallDetector>("cam" + std::to_string(i)));
-    par.push_back(std::make_unique<UpdatedBallDetector>("cam" + std::to_string(i)));
+    seq.push_back(std::make_unique<RedDifferenceBallDetector>("cam" + std::to_string(i)));
+    par.push_back(std::make_unique<RedDifferenceBallDetector>("cam" + std::to_string(i)));
   }
   seq.push_back(std::make_unique<BallDetector2018>("cam4"));
   par.push_back(std::make_unique<BallDetector2018>("cam4"));

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "topspin/vision/detector_2018.h"
-#include "topspin/vision/detector_updated.h"
+#include "topspin/vision/detector_red_difference.h"
 
 namespace topspin::vision::testing {
 namespace {
@@ -77,7 +77,7 @@ int fuzz_ball_detectors(const std::uint8_t* data, std::size_t size) {
   up.split.enabled = flags & 16;
   Detector2018Options old;
   old.common = common;
-  std::unique_ptr<BallDetector> detectors[2] = {std::make_unique<UpdatedBallDetector>("fz0", up),
+  std::unique_ptr<BallDetector> detectors[2] = {std::make_unique<RedDifferenceBallDetector>("fz0", up),
                                                 std::make_unique<BallDetector2018>("fz1", old)};
   double t = 0;
   const int frames = 2 + in.next() % 14;

@@ -6,7 +6,7 @@
 #   robot/MotionExperiment  the chapter 4.5 experiments
 # and the `topspin otg` command. Every *.cpp of this folder is part of the plugin; exactly one of
 # them (robot_plugin.cpp) holds the TOPSPIN_PLUGIN block. See docs/robot.md.
-# tools/: topspin-ch45, the runner of the chapter 4.5 experiments (graphs/ch45_*.yaml).
+# tools/: topspin-motion-experiments, the runner of the chapter 4.5 experiments (graphs/ch45_*.yaml).
 file(GLOB _robot_node_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(NOT _robot_node_sources OR NOT TARGET topspin_robot_lib OR NOT TARGET topspin_kuka_lib)
   return()

@@ -1,5 +1,5 @@
 // robot/KukaEki — the EthernetKRL client with the approximate-PTP stroke strategy as a node
-// (dissertation 4.5 and Appendix A 2.3; issue 6 item 2). Wraps topspin::kuka::EkiClient and
+// (dissertation 4.5 and Appendix A 2.3). Wraps topspin::kuka::EkiClient and
 // ApproxPtpStrategy (plugins/robot/kuka/include/topspin/kuka/eki_client.h, eki_stroke.h): with EKI
 // the KR C4 plans every motion itself (PTP, approximated with C_PTP), so this node turns stroke
 // targets into a few PTP targets - an early first guess, 2-4 corrections while the prediction
@@ -112,7 +112,7 @@ class KukaEkiNode final : public Node {
         .param(ParamSpec::real("collision_margin", 0.02).unit("m").range(0.014, 0.3).doc("Clearance required of a target pose."))
         .param(ParamSpec::real("poll_period", 0.001).unit("s").range(0.0002, 0.05).doc("Real time: how often the state is read."))
         .param(ParamSpec::real("virtual_wait", 2.0).unit("s").range(0.001, 60).doc("Virtual time: real-time bound on waiting for a state message."));
-    add_robot_model_params(s);
+    domain_params::add_robot_model_params(s);
     domain_params::add_table_params(s, /*surface_z_supported=*/false);  // the collision model's table and net
     s.doc("See plugins/robot/kuka/include/topspin/kuka/eki_stroke.h, plugins/robot/krl/README.md and docs/robot.md.");
     return s;
@@ -120,7 +120,7 @@ class KukaEkiNode final : public Node {
 
   void configure(NodeContext& ctx) override {
     const Params& p = ctx.params();
-    model_ = std::make_shared<const domain::RobotModel>(robot_model_from_params(p));
+    model_ = std::make_shared<const domain::RobotModel>(domain_params::robot_model_from_params(p));
     realtime_ = ctx.realtime();
     cycle_ = p.real("cycle");
     state_period_ = p.real("state_period");

@@ -1,5 +1,5 @@
-// robot/KukaRsi — the KUKA Robot Sensor Interface client as a node (dissertation 4.5; issue 6
-// item 1). Wraps topspin::kuka::RsiClient (plugins/robot/kuka/include/topspin/kuka/rsi_client.h,
+// robot/KukaRsi — the KUKA Robot Sensor Interface client as a node (dissertation 4.5).
+// Wraps topspin::kuka::RsiClient (plugins/robot/kuka/include/topspin/kuka/rsi_client.h,
 // docs/kuka.md): a socket thread answers the controller's <Rob> datagram every 4 ms with <Sen>
 // from precomputed state, built from the setpoints this node hands over.
 //
@@ -130,7 +130,7 @@ class KukaRsiNode final : public Node {
                    .unit("s")
                    .range(0.001, 60)
                    .doc("Virtual time: real-time bound on waiting for the socket thread to finish a cycle."));
-    add_robot_model_params(s);
+    domain_params::add_robot_model_params(s);
     domain_params::add_table_params(s, /*surface_z_supported=*/false);  // the collision model's table and net
     s.doc("See plugins/robot/kuka/include/topspin/kuka/rsi_client.h and docs/robot.md.");
     return s;
@@ -138,7 +138,7 @@ class KukaRsiNode final : public Node {
 
   void configure(NodeContext& ctx) override {
     const Params& p = ctx.params();
-    model_ = std::make_shared<const domain::RobotModel>(robot_model_from_params(p));
+    model_ = std::make_shared<const domain::RobotModel>(domain_params::robot_model_from_params(p));
     cycle_ = p.real("cycle");
     step_ = period_step_ = cycle_;
     silence_ = static_cast<int>(p.integer("silence_cycles"));

@@ -1,4 +1,4 @@
-// robot/KukaSimulator — the KR C4 controller simulator as a node (issue 6 item 3). Runs
+// robot/KukaSimulator — the KR C4 controller simulator as a node. Runs
 // topspin::kuka::KrC4Simulator (plugins/robot/kuka/include/topspin/kuka/kuka_sim.h, docs/kuka.md)
 // for the RSI or the EKI interface over real loopback sockets, and publishes the simulated
 // robot's state for the ball world.
@@ -132,8 +132,12 @@ class KukaSimulatorNode final : public Node {
         throw std::invalid_argument("parameters period / period_jitter / cycle: " + m);
       }
     });
-    add_robot_model_params(s);
+    domain_params::add_robot_model_params(s);
     s.doc("See plugins/robot/kuka/include/topspin/kuka/kuka_sim.h, docs/kuka.md and docs/robot.md.");
+    s.rule([](const Params& p) {
+      const std::size_t n = p.reals("start_joints").size();
+      if (n != 0 && n != 6) throw std::invalid_argument("parameter 'start_joints' needs 6 values (or none)");
+    });
     return s;
   }
 
@@ -154,7 +158,7 @@ class KukaSimulatorNode final : public Node {
 
   void configure(NodeContext& ctx) override {
     const Params& p = ctx.params();
-    model_ = std::make_shared<const domain::RobotModel>(robot_model_from_params(p));
+    model_ = std::make_shared<const domain::RobotModel>(domain_params::robot_model_from_params(p));
     cycle_ = p.real("cycle");
     reply_timeout_ = p.real("reply_timeout");
     realtime_ = ctx.realtime();
@@ -259,7 +263,6 @@ class KukaSimulatorNode final : public Node {
     o.limit_tolerance = p.real("limit_tolerance");
     o.stop_on_violation = p.boolean("stop_on_violation");
     const std::vector<double>& sj = p.reals("start_joints");
-    if (!sj.empty() && sj.size() != 6) throw std::invalid_argument("parameter 'start_joints' needs 6 values (or none)");
     o.start_pose = sj.empty() ? default_motion_planner_options(*model_).ready_q : joints6(sj);
     o.tracking.delay_cycles = static_cast<int>(p.integer("delay_cycles"));
     const std::string f = p.text("follower");

@@ -7,7 +7,7 @@
 //                    it also carries the hand-shakes that keep a run deterministic.
 //   racket_from_joints  the racket pose and velocity of a joint state, in the message convention
 //                    (the robot model's parameters and the racket frames are the robot library's:
-//                    topspin/robot/robot_model_params.h, topspin/robot/racket_frames.h);
+//                    topspin/domain_params/robot_model_params.h, topspin/robot/racket_frames.h);
 //   virtual-time phases within a 4 ms cycle (see docs/robot.md, "Virtual time").
 #pragma once
 
@@ -23,7 +23,7 @@
 
 #include "topspin/domain/robot_model.h"
 #include "topspin/robot/racket_frames.h"
-#include "topspin/robot/robot_model_params.h"
+#include "topspin/domain_params/robot_model_params.h"
 
 namespace topspin::robot::nodes {
 
@@ -74,7 +74,7 @@ inline constexpr double kInterfacePhase = 0.5;
 inline constexpr double kPlannerPhase = 0.75;
 
 // ------------------------------------------------------------------- robot model, racket frames
-// add_robot_model_params / robot_model_from_params (topspin/robot/robot_model_params.h) and
+// add_robot_model_params / robot_model_from_params (topspin/domain_params/robot_model_params.h) and
 // tool_rotation_from_message / message_orientation_from_tool (topspin/robot/racket_frames.h)
 // are the robot library's; the policy plugin's stroke nodes use them too.
 

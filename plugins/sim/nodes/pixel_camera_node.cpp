@@ -1,4 +1,4 @@
-// sim/PixelCamera — a camera without image formation or image processing (issue 4 item 2): the
+// sim/PixelCamera — a camera without image formation or image processing: the
 // true ball centre projected with the calibration, plus what a detector does to it (Gaussian
 // pixel noise, missed detections, false detections), as topspin.BallDetection. For experiments
 // that skip rendering and detection (triangulation and estimator studies, fast graph tests).

@@ -1,5 +1,5 @@
 // vision/Detector2018 and vision/DetectorUpdated — the two published ball detectors as nodes
-// (issue 4 item 3): camera frames in, one 2D ball detection per frame out.
+//: camera frames in, one 2D ball detection per frame out.
 //
 //   consumes  frames     : topspin.CameraFrame    fan-in: frames of one or several cameras
 //                                                  (bgr8; bayer_rggb8 and mono8 are converted)
@@ -13,7 +13,7 @@
 //
 // Algorithms: plugins/vision/lib — detector_2018.h (Tebbe et al. 2018, dissertation Appendix A
 // section 2.1: HSV difference to frame n-7, colour threshold, AND, shape filter eq. 2, largest
-// area) and detector_updated.h (dissertation section 3.1, Algorithm 1: red-channel difference,
+// area) and detector_red_difference.h (dissertation section 3.1, Algorithm 1: red-channel difference,
 // threshold, ranking of seven blob properties, minimal enclosing circle; plus our colour split of
 // merged blobs, `split`), both with the 160 x 160 ROI tracking of section 3.1 (roi_tracker.h).
 // docs/vision-detection.md has their evaluation (Table 4.1 analogue).
@@ -39,7 +39,7 @@
 #include <topspin/plugin.h>
 
 #include "topspin/vision/detector_2018.h"
-#include "topspin/vision/detector_updated.h"
+#include "topspin/vision/detector_red_difference.h"
 #include "vision_node_util.h"
 
 namespace topspin::vision::nodes {
@@ -289,6 +289,11 @@ class DetectorUpdatedNode final : public DetectorNodeBase {
         .param(ParamSpec::integer("split_max_blobs", d.split.max_blobs).range(0, 1000).doc("Split: at most this many blobs per region."))
         .doc("Thresholds and rank functions: plugins/vision/lib/include/topspin/vision/blob_ranking.h (defaults tuned "
              "on the rendered tuning set). See docs/vision-nodes.md.");
+    s.rule([](const Params& p) {
+      for (const char* name : {"rank_aspect", "rank_area", "rank_extent", "rank_circularity", "rank_hue_distance",
+                               "rank_saturation", "rank_difference", "rank_distance"})
+        (void)rank_of(p, name);
+    });
     return s;
   }
 
@@ -325,7 +330,7 @@ class DetectorUpdatedNode final : public DetectorNodeBase {
     return [o](const std::string& camera, DetectorCommonOptions c) -> std::unique_ptr<BallDetector> {
       UpdatedDetectorOptions oo = o;
       oo.common = c;
-      return std::make_unique<UpdatedBallDetector>(camera, oo);
+      return std::make_unique<RedDifferenceBallDetector>(camera, oo);
     };
   }
 };

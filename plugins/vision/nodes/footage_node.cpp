@@ -1,4 +1,4 @@
-// vision/Footage — real recordings of one camera as camera frames (issue 4 item 6): a video file
+// vision/Footage — real recordings of one camera as camera frames: a video file
 // or an image folder read through OpenCV, so the detectors run on recordings exactly as on
 // rendered frames.
 //

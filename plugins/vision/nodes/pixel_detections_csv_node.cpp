@@ -1,6 +1,6 @@
 // vision/PixelDetectionsCsv — a source of per-camera pixel detections read from a CSV file
 // (`t, camera, u, v`, one detection per line), so the triangulation can be evaluated on other
-// labs' datasets (issue 4 item 4).
+// labs' datasets.
 //
 //   produces  detections : topspin.BallDetection                  every line, in time order
 //                          (found = true, frame_sequence = the camera's running count)

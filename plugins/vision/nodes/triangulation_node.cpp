@@ -1,5 +1,5 @@
 // vision/Triangulation — one 3D ball position from the 2D detections of several cameras
-// (issue 4 item 4).
+//.
 //
 //   consumes  detections   : topspin.Bundle[topspin.BallDetection]  the detections of one instant
 //                            (core/Synchronizer's output, or vision/PixelDetectionsCsv.bundles);

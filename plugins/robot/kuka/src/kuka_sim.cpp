@@ -446,7 +446,6 @@ void KrC4Simulator::Impl::run() {
 // ------------------------------------------------------------------------------------------ RSI
 
 void KrC4Simulator::Impl::rsi_take(const net::ReceiveResult& r, std::int64_t arrival, std::int64_t deadline) {
-  RsiLoop& L = rsi;
   std::lock_guard<std::mutex> lock(mutex);
   if (r.status == net::IoStatus::kTruncated) {
     ++report.malformed_replies;
@@ -454,26 +453,25 @@ void KrC4Simulator::Impl::rsi_take(const net::ReceiveResult& r, std::int64_t arr
     return;
   }
   RsiCorrection c;
-  RsiResult pr = L.codec->parse_sen(std::string_view(L.rx.data(), r.size), c);
+  RsiResult pr = rsi.codec->parse_sen(std::string_view(rsi.rx.data(), r.size), c);
   if (!pr.ok()) {
     ++report.malformed_replies;
     report.last_reply_error = pr.message;
     return;
   }
-  if (L.expecting && !L.got && c.ipoc == L.expected_ipoc && arrival <= deadline) {
-    L.got = true;
-    L.reply = c;
+  if (rsi.expecting && !rsi.got && c.ipoc == rsi.expected_ipoc && arrival <= deadline) {
+    rsi.got = true;
+    rsi.reply = c;
   } else {
     ++report.stale_replies;
   }
 }
 
 void KrC4Simulator::Impl::run_rsi() {
-  RsiLoop& L = rsi;
   const std::int64_t T = static_cast<std::int64_t>(std::llround(options.cycle_s * 1e9));
   const std::int64_t duration_ns = static_cast<std::int64_t>(options.duration_s * 1e9);
   const std::int64_t t0 = monotonic_ns() + 1'000'000;
-  L.last_sent_ns = t0;
+  rsi.last_sent_ns = t0;
   CyclePeriods periods(options);
   std::int64_t tick = t0, period_ns = T;
   for (std::uint64_t k = 0;; ++k) {
@@ -482,19 +480,19 @@ void KrC4Simulator::Impl::run_rsi() {
     // left; when this (not hard real-time) thread sent it late, the reply may still come after
     // the tick, and the cycle waits for it until sent + T.
     if (k > 0) tick += period_ns;
-    const std::int64_t reply_deadline = L.expecting ? std::max(tick, L.last_sent_ns + period_ns) : tick;
+    const std::int64_t reply_deadline = rsi.expecting ? std::max(tick, rsi.last_sent_ns + period_ns) : tick;
     period_ns = static_cast<std::int64_t>(std::llround(periods.next() * 1e9));  // to cycle k + 1
     // Collect the reply to the previous datagram. A reply counts as on time when the kernel
     // received it before the deadline (its timestamp), even if this thread wakes up late; after
     // the deadline the socket is drained without waiting.
     for (int after_deadline = 0; after_deadline < 64;) {
-      const std::int64_t limit = L.got || !L.expecting ? tick : reply_deadline;
+      const std::int64_t limit = rsi.got || !rsi.expecting ? tick : reply_deadline;
       const std::int64_t left = limit - monotonic_ns();
       if (left <= 0) ++after_deadline;
       net::SocketAddress from;
-      net::ReceiveResult r = rsi_socket.receive(L.rx, from, left > 0 ? left : 0);
+      net::ReceiveResult r = rsi_socket.receive(rsi.rx, from, left > 0 ? left : 0);
       if (r.status == net::IoStatus::kTimeout) {
-        if (monotonic_ns() >= (L.got || !L.expecting ? tick : reply_deadline)) break;
+        if (monotonic_ns() >= (rsi.got || !rsi.expecting ? tick : reply_deadline)) break;
         continue;
       }
       if (r.status == net::IoStatus::kError) continue;
@@ -510,23 +508,22 @@ void KrC4Simulator::Impl::run_rsi() {
 }
 
 void KrC4Simulator::Impl::rsi_cycle(std::uint64_t k, std::int64_t tick) {
-  RsiLoop& L = rsi;
   const RsiSimOptions& ro = options.rsi;
   const std::int64_t T = static_cast<std::int64_t>(std::llround(options.cycle_s * 1e9));
   JointVector q = q_cmd;
   if (!stopped) {
-    if (L.expecting) {
-      if (L.got) {
-        L.late_consecutive = 0;
+    if (rsi.expecting) {
+      if (rsi.got) {
+        rsi.late_consecutive = 0;
         std::lock_guard<std::mutex> lock(mutex);
         ++report.replies_on_time;
       } else {
-        ++L.late_total;
-        ++L.late_consecutive;
+        ++rsi.late_total;
+        ++rsi.late_consecutive;
         std::lock_guard<std::mutex> lock(mutex);
-        report.late_replies = L.late_total;
+        report.late_replies = rsi.late_total;
       }
-      const std::uint64_t count = ro.timeout_counting == TimeoutCounting::kCumulative ? L.late_total : L.late_consecutive;
+      const std::uint64_t count = ro.timeout_counting == TimeoutCounting::kCumulative ? rsi.late_total : rsi.late_consecutive;
       if (count >= static_cast<std::uint64_t>(ro.timeout_packets)) {
         std::vector<Violation> v(1);
         v[0].cycle = k;
@@ -538,28 +535,28 @@ void KrC4Simulator::Impl::rsi_cycle(std::uint64_t k, std::int64_t tick) {
         const bool keep = options.stop_on_violation;
         record(v);
         if (!keep) {
-          L.late_total = 0;
-          L.late_consecutive = 0;
+          rsi.late_total = 0;
+          rsi.late_consecutive = 0;
         }
       }
     }
-    if (!stopped && L.expecting) {
+    if (!stopped && rsi.expecting) {
       // Apply the correction (HOLDON: a missing absolute correction keeps the last value; a
       // missing relative one adds nothing).
       Wire6 inc{};
-      if (L.got) {
-        if (L.absolute) L.total = L.reply.values;
-        else inc = L.reply.values;
+      if (rsi.got) {
+        if (rsi.absolute) rsi.total = rsi.reply.values;
+        else inc = rsi.reply.values;
       }
-      if (L.axis) {
-        if (!L.absolute) {
-          for (std::size_t i = 0; i < 6; ++i) L.total[i] += inc[i];
+      if (rsi.axis) {
+        if (!rsi.absolute) {
+          for (std::size_t i = 0; i < 6; ++i) rsi.total[i] += inc[i];
         }
         bool clamped = false;
         for (std::size_t i = 0; i < 6; ++i) {
-          const double c = std::clamp(L.total[i], ro.axiscorr_lower_deg[i], ro.axiscorr_upper_deg[i]);
-          clamped = clamped || c != L.total[i];
-          L.total[i] = c;
+          const double c = std::clamp(rsi.total[i], ro.axiscorr_lower_deg[i], ro.axiscorr_upper_deg[i]);
+          clamped = clamped || c != rsi.total[i];
+          rsi.total[i] = c;
         }
         if (clamped) {
           std::lock_guard<std::mutex> lock(mutex);
@@ -567,41 +564,41 @@ void KrC4Simulator::Impl::rsi_cycle(std::uint64_t k, std::int64_t tick) {
         }
         std::vector<Violation> v;
         for (std::size_t i = 0; i < 6; ++i) {
-          if (std::abs(L.total[i]) > ro.axiscorrmon_max_deg[i]) {
+          if (std::abs(rsi.total[i]) > ro.axiscorrmon_max_deg[i]) {
             Violation x;
             x.cycle = k;
             x.time_s = time_s;
             x.kind = ViolationKind::kCorrectionWindow;
             x.joint = static_cast<int>(i);
-            x.value = L.total[i];
+            x.value = rsi.total[i];
             x.limit = ro.axiscorrmon_max_deg[i];
-            x.message = format("AXISCORRMON: correction A%zu = %.4f deg exceeds MaxA%zu = %.4f deg", i + 1, L.total[i], i + 1, ro.axiscorrmon_max_deg[i]);
+            x.message = format("AXISCORRMON: correction A%zu = %.4f deg exceeds MaxA%zu = %.4f deg", i + 1, rsi.total[i], i + 1, ro.axiscorrmon_max_deg[i]);
             v.push_back(std::move(x));
           }
         }
         if (!record(v)) {
           Wire6 cmd;
-          for (std::size_t i = 0; i < 6; ++i) cmd[i] = L.start_axis[i] + L.total[i];
+          for (std::size_t i = 0; i < 6; ++i) cmd[i] = rsi.start_axis[i] + rsi.total[i];
           q = wire_to_joints(cmd, options.axis_convention);
         }
       } else {
         Wire6 pose;
-        if (L.absolute) {
-          pose = detail::apply_cartesian_correction(L.start_cart, L.total);
+        if (rsi.absolute) {
+          pose = detail::apply_cartesian_correction(rsi.start_cart, rsi.total);
         } else {
-          pose = detail::apply_cartesian_correction(L.cmd_cart, inc);
-          L.total = detail::cartesian_correction(L.start_cart, pose);
+          pose = detail::apply_cartesian_correction(rsi.cmd_cart, inc);
+          rsi.total = detail::cartesian_correction(rsi.start_cart, pose);
         }
         std::vector<Violation> v;
         for (std::size_t i = 0; i < 6; ++i) {
-          if (std::abs(L.total[i]) > ro.poscorrmon_max[i]) {
+          if (std::abs(rsi.total[i]) > ro.poscorrmon_max[i]) {
             Violation x;
             x.cycle = k;
             x.time_s = time_s;
             x.kind = ViolationKind::kCorrectionWindow;
-            x.value = L.total[i];
+            x.value = rsi.total[i];
             x.limit = ro.poscorrmon_max[i];
-            x.message = format("Cartesian correction component %zu = %.4f exceeds %.4f", i + 1, L.total[i], ro.poscorrmon_max[i]);
+            x.message = format("Cartesian correction component %zu = %.4f exceeds %.4f", i + 1, rsi.total[i], ro.poscorrmon_max[i]);
             v.push_back(std::move(x));
           }
         }
@@ -616,29 +613,29 @@ void KrC4Simulator::Impl::rsi_cycle(std::uint64_t k, std::int64_t tick) {
             record(u);
           } else {
             q = ik.q;
-            L.cmd_cart = pose;
+            rsi.cmd_cart = pose;
           }
         }
       }
     }
   }
-  L.got = false;
+  rsi.got = false;
   step_axes(q, ro.ipoc_start + k * ro.ipoc_increment);
 
   if (stopped) {
-    L.expecting = false;
+    rsi.expecting = false;
     return;  // RSI is off: no more datagrams, the axes come to rest
   }
   // Send <Rob> for this cycle.
   RsiRobotState s;
   s.ipoc = ro.ipoc_start + k * ro.ipoc_increment;
   s.aipos = joints_to_wire(follower.position(), options.axis_convention);
-  s.aspos = ro.aspos == AsposMode::kFrozen ? L.start_axis : joints_to_wire(q_cmd, options.axis_convention);
+  s.aspos = ro.aspos == AsposMode::kFrozen ? rsi.start_axis : joints_to_wire(q_cmd, options.axis_convention);
   if (ro.aspos == AsposMode::kRounded) {
     const double scale = std::pow(10.0, ro.aspos_precision);
     for (double& v : s.aspos) v = std::round(v * scale) / scale;
   }
-  s.delay = static_cast<std::int64_t>(L.late_total);
+  s.delay = static_cast<std::int64_t>(rsi.late_total);
   s.present = kRobAIPos | kRobDelay | kRobIpoc | (ro.aspos == AsposMode::kAbsent ? 0u : static_cast<unsigned>(kRobASPos));
   if (options.model) {
     s.rist = detail::flange_pose_to_wire(options.model->flange_in_base(follower.position()));
@@ -646,14 +643,14 @@ void KrC4Simulator::Impl::rsi_cycle(std::uint64_t k, std::int64_t tick) {
     s.present |= kRobRIst | kRobRSol;
   }
   std::size_t n = 0;
-  if (L.codec->encode_rob(s, L.tx, n).ok() && rsi_socket.send_to(std::span<const char>(L.tx.data(), n), rsi_client)) {
-    L.last_sent_ns = monotonic_ns();
+  if (rsi.codec->encode_rob(s, rsi.tx, n).ok() && rsi_socket.send_to(std::span<const char>(rsi.tx.data(), n), rsi_client)) {
+    rsi.last_sent_ns = monotonic_ns();
     std::lock_guard<std::mutex> lock(mutex);
     ++report.datagrams_sent;
-    if (tick >= 0 && L.last_sent_ns - tick > T / 4) ++report.controller_overruns;
+    if (tick >= 0 && rsi.last_sent_ns - tick > T / 4) ++report.controller_overruns;
   }
-  L.expecting = true;
-  L.expected_ipoc = s.ipoc;
+  rsi.expecting = true;
+  rsi.expected_ipoc = s.ipoc;
 }
 
 // ------------------------------------------------------------------------------------------ EKI
@@ -709,23 +706,22 @@ void KrC4Simulator::Impl::eki_start_motion(const QueuedTarget& tgt, const JointV
 }
 
 void KrC4Simulator::Impl::eki_read_network(std::int64_t now) {
-  EkiLoop& E = eki;
   if (options.eki.transport == EkiTransport::kTcp) {
     if (!eki_stream.is_open()) {
       eki_stream = eki_listener.accept(0);
-      E.framer->reset();
+      eki.framer->reset();
     }
     while (eki_stream.is_open()) {
-      net::ReceiveResult r = eki_stream.receive(E.rx, 0);
+      net::ReceiveResult r = eki_stream.receive(eki.rx, 0);
       if (r.status == net::IoStatus::kTimeout) break;
       if (r.status != net::IoStatus::kOk) {
         eki_stream.close();
         break;
       }
-      E.framer->feed(std::string_view(E.rx.data(), r.size));
-      while (E.framer->next(E.message)) eki_accept_message(E.message, now);
-      if (E.framer->failed()) {
-        eki_protocol_error(E.framer->error(), true);
+      eki.framer->feed(std::string_view(eki.rx.data(), r.size));
+      while (eki.framer->next(eki.message)) eki_accept_message(eki.message, now);
+      if (eki.framer->failed()) {
+        eki_protocol_error(eki.framer->error(), true);
         eki_stream.close();
         break;
       }
@@ -733,7 +729,7 @@ void KrC4Simulator::Impl::eki_read_network(std::int64_t now) {
   } else {
     for (;;) {
       net::SocketAddress from;
-      net::ReceiveResult r = eki_udp.receive(E.rx, from, 0);
+      net::ReceiveResult r = eki_udp.receive(eki.rx, from, 0);
       if (r.status == net::IoStatus::kTimeout || r.status == net::IoStatus::kError) break;
       eki_udp_peer = from;
       eki_udp_has_peer = true;
@@ -741,7 +737,7 @@ void KrC4Simulator::Impl::eki_read_network(std::int64_t now) {
         eki_protocol_error("datagram of " + std::to_string(r.full_size) + " bytes exceeds the EKI buffer", false);
         continue;
       }
-      eki_accept_message(std::string_view(E.rx.data(), r.size), now);
+      eki_accept_message(std::string_view(eki.rx.data(), r.size), now);
     }
   }
 }
@@ -764,26 +760,25 @@ void KrC4Simulator::Impl::run_eki() {
 }
 
 void KrC4Simulator::Impl::eki_cycle(std::uint64_t k, std::int64_t now) {
-  EkiLoop& E = eki;
   const EkiSimOptions& eo = options.eki;
   JointVector q = q_cmd;
   if (!stopped) {
     // Advance run: prepare the next motion as soon as a target is known.
-    if (!E.planned) {
-      if (E.local.empty()) {
+    if (!eki.planned) {
+      if (eki.local.empty()) {
         // The program reads the newest visible message; older ones are superseded.
         std::optional<EkiCommand> newest;
-        while (!E.buffer.empty() && E.buffer.front().visible_ns <= now) {
+        while (!eki.buffer.empty() && eki.buffer.front().visible_ns <= now) {
           if (newest) {
             std::lock_guard<std::mutex> lock(mutex);
             ++report.eki_skipped_messages;
           }
-          newest = std::move(E.buffer.front().command);
-          E.buffer.pop_front();
+          newest = std::move(eki.buffer.front().command);
+          eki.buffer.pop_front();
         }
         if (newest) {
-          E.last_seq = newest->seq;
-          JointVector near = E.moving ? E.motion.target() : q_cmd;
+          eki.last_seq = newest->seq;
+          JointVector near = eki.moving ? eki.motion.target() : q_cmd;
           for (std::size_t i = 0; i < newest->targets.size(); ++i) {
             const EkiTarget& t = newest->targets[i];
             std::optional<JointVector> qt = eki_to_joints(t, near);
@@ -799,55 +794,55 @@ void KrC4Simulator::Impl::eki_cycle(std::uint64_t k, std::int64_t now) {
               v[0].message = format("KRL program stopped: target T%zu of command %llu is %s", i + 1,
                                     static_cast<unsigned long long>(newest->seq), qt ? "beyond the software limit switches" : "not reachable");
               record(v);
-              E.local.clear();
+              eki.local.clear();
               break;
             }
-            E.local.push_back(QueuedTarget{*qt, t.approximate, t.velocity_percent / 100.0, t.acceleration_percent / 100.0,
+            eki.local.push_back(QueuedTarget{*qt, t.approximate, t.velocity_percent / 100.0, t.acceleration_percent / 100.0,
                                            newest->seq, i + 1 == newest->targets.size()});
             near = *qt;
           }
         }
       }
-      if (!E.local.empty() && !stopped) {
-        E.planned = E.local.front();
-        E.local.pop_front();
+      if (!eki.local.empty() && !stopped) {
+        eki.planned = eki.local.front();
+        eki.local.pop_front();
       }
     }
     // Main run.
     if (!stopped) {
-      if (E.moving) {
-        const double elapsed = static_cast<double>(now - E.motion_start_ns) * 1e-9;
-        const double progress = E.motion.progress(elapsed);
-        const bool at_approx = E.current_target->approximate && progress >= eo.approximation_fraction;
-        if (at_approx && E.planned && !E.blend_window_missed) {
+      if (eki.moving) {
+        const double elapsed = static_cast<double>(now - eki.motion_start_ns) * 1e-9;
+        const double progress = eki.motion.progress(elapsed);
+        const bool at_approx = eki.current_target->approximate && progress >= eo.approximation_fraction;
+        if (at_approx && eki.planned && !eki.blend_window_missed) {
           JointVector qn, vn;
-          E.motion.evaluate(elapsed, qn, vn);
+          eki.motion.evaluate(elapsed, qn, vn);
           // Blending past the final target of a command counts as reaching it (the KRL
           // program's TRIGGER fires on the approximation contour).
-          if (E.current_target->last_of_message) E.done_seq = E.current_target->seq;
-          const QueuedTarget next = *E.planned;
-          E.planned.reset();
+          if (eki.current_target->last_of_message) eki.done_seq = eki.current_target->seq;
+          const QueuedTarget next = *eki.planned;
+          eki.planned.reset();
           eki_start_motion(next, qn, vn, now);
-          ++E.blends;
+          ++eki.blends;
           std::lock_guard<std::mutex> lock(mutex);
-          report.eki_blends = E.blends;
+          report.eki_blends = eki.blends;
         } else {
-          if (at_approx && !E.planned) E.blend_window_missed = true;  // executed exactly from here on
-          if (elapsed >= E.motion.duration()) {
-            E.moving = false;
-            q = E.motion.target();  // exact stop at the target
-            if (E.current_target->last_of_message) E.done_seq = E.current_target->seq;
+          if (at_approx && !eki.planned) eki.blend_window_missed = true;  // executed exactly from here on
+          if (elapsed >= eki.motion.duration()) {
+            eki.moving = false;
+            q = eki.motion.target();  // exact stop at the target
+            if (eki.current_target->last_of_message) eki.done_seq = eki.current_target->seq;
           }
         }
       }
-      if (!E.moving && E.planned) {
-        const QueuedTarget next = *E.planned;
-        E.planned.reset();
+      if (!eki.moving && eki.planned) {
+        const QueuedTarget next = *eki.planned;
+        eki.planned.reset();
         eki_start_motion(next, q, JointVector::Zero(), now);
       }
-      if (E.moving) {
+      if (eki.moving) {
         JointVector qn, vn;
-        E.motion.evaluate(static_cast<double>(now - E.motion_start_ns) * 1e-9, qn, vn);
+        eki.motion.evaluate(static_cast<double>(now - eki.motion_start_ns) * 1e-9, qn, vn);
         q = qn;
       }
     }
@@ -855,32 +850,32 @@ void KrC4Simulator::Impl::eki_cycle(std::uint64_t k, std::int64_t now) {
   step_axes(q, 0);
   {
     std::lock_guard<std::mutex> lock(mutex);
-    report.eki_last_seq = E.last_seq;
-    report.eki_done_seq = E.done_seq;
+    report.eki_last_seq = eki.last_seq;
+    report.eki_done_seq = eki.done_seq;
   }
 
   // Robot state to the PC. External clock: on the grid n * state_period of the caller's clock.
-  if (options.clock == SimClock::kExternal && !E.state_grid_set) {
-    E.state_grid_set = true;
-    E.next_state_ns = E.state_period_ns > 0 ? ((now + E.state_period_ns - 1) / E.state_period_ns) * E.state_period_ns : now;
+  if (options.clock == SimClock::kExternal && !eki.state_grid_set) {
+    eki.state_grid_set = true;
+    eki.next_state_ns = eki.state_period_ns > 0 ? ((now + eki.state_period_ns - 1) / eki.state_period_ns) * eki.state_period_ns : now;
   }
-  if (now >= E.next_state_ns) {
-    E.next_state_ns = options.clock == SimClock::kExternal ? E.next_state_ns + E.state_period_ns : now + E.state_period_ns;
+  if (now >= eki.next_state_ns) {
+    eki.next_state_ns = options.clock == SimClock::kExternal ? eki.next_state_ns + eki.state_period_ns : now + eki.state_period_ns;
     EkiRobotState st;
-    st.seq = E.last_seq;
-    st.done = E.done_seq;
-    st.moving = E.moving && !stopped;
-    st.blends = E.blends;
+    st.seq = eki.last_seq;
+    st.done = eki.done_seq;
+    st.moving = eki.moving && !stopped;
+    st.blends = eki.blends;
     st.axis_act = joints_to_wire(follower.position(), options.axis_convention);
     if (options.model) st.pos_act = detail::flange_pose_to_wire(options.model->flange_in_base(follower.position()));
-    E.out.clear();
-    if (E.codec.encode_state(st, E.out).ok) {
+    eki.out.clear();
+    if (eki.codec.encode_state(st, eki.out).ok) {
       bool sent = false;
       if (eo.transport == EkiTransport::kTcp && eki_stream.is_open()) {
-        sent = eki_stream.send_all(std::span<const char>(E.out.data(), E.out.size()), 0.002);
+        sent = eki_stream.send_all(std::span<const char>(eki.out.data(), eki.out.size()), 0.002);
         if (!sent) eki_stream.close();
       } else if (eo.transport == EkiTransport::kUdp && eki_udp_has_peer) {
-        sent = eki_udp.send_to(std::span<const char>(E.out.data(), E.out.size()), eki_udp_peer);
+        sent = eki_udp.send_to(std::span<const char>(eki.out.data(), eki.out.size()), eki_udp_peer);
       }
       if (sent) {
         std::lock_guard<std::mutex> lock(mutex);
@@ -994,7 +989,7 @@ bool KrC4Simulator::receive_eki_bytes(std::size_t bytes, double now_s, double ti
   if (options_.clock != SimClock::kExternal) throw std::logic_error("KrC4Simulator::receive_eki_bytes() needs the external clock");
   Impl& m = *impl_;
   if (options_.interface != SimInterface::kEki || !m.initialised) return false;
-  EkiLoop& E = m.eki;
+  EkiLoop& eki = m.eki;
   const std::int64_t now = static_cast<std::int64_t>(std::llround(now_s * 1e9));
   const std::int64_t deadline = monotonic_ns() + static_cast<std::int64_t>(std::max(0.0, timeout_s) * 1e9);
   std::size_t got = 0;
@@ -1004,24 +999,24 @@ bool KrC4Simulator::receive_eki_bytes(std::size_t bytes, double now_s, double ti
     if (options_.eki.transport == EkiTransport::kTcp) {
       if (!m.eki_stream.is_open()) return false;
       // Never read past the announced bytes: what follows belongs to a later message.
-      const std::size_t want = std::min(bytes - got, E.rx.size());
-      net::ReceiveResult r = m.eki_stream.receive(std::span<char>(E.rx.data(), want), left);
+      const std::size_t want = std::min(bytes - got, eki.rx.size());
+      net::ReceiveResult r = m.eki_stream.receive(std::span<char>(eki.rx.data(), want), left);
       if (r.status == net::IoStatus::kTimeout) continue;
       if (r.status != net::IoStatus::kOk) {
         m.eki_stream.close();
         return false;
       }
       got += r.size;
-      E.framer->feed(std::string_view(E.rx.data(), r.size));
-      while (E.framer->next(E.message)) m.eki_accept_message(E.message, now);
-      if (E.framer->failed()) {
-        m.eki_protocol_error(E.framer->error(), true);
+      eki.framer->feed(std::string_view(eki.rx.data(), r.size));
+      while (eki.framer->next(eki.message)) m.eki_accept_message(eki.message, now);
+      if (eki.framer->failed()) {
+        m.eki_protocol_error(eki.framer->error(), true);
         m.eki_stream.close();
         return false;
       }
     } else {
       net::SocketAddress from;
-      net::ReceiveResult r = m.eki_udp.receive(E.rx, from, left);
+      net::ReceiveResult r = m.eki_udp.receive(eki.rx, from, left);
       if (r.status == net::IoStatus::kTimeout) continue;
       if (r.status == net::IoStatus::kError) continue;
       m.eki_udp_peer = from;
@@ -1031,7 +1026,7 @@ bool KrC4Simulator::receive_eki_bytes(std::size_t bytes, double now_s, double ti
         m.eki_protocol_error("datagram of " + std::to_string(r.full_size) + " bytes exceeds the EKI buffer", false);
         continue;
       }
-      m.eki_accept_message(std::string_view(E.rx.data(), r.size), now);
+      m.eki_accept_message(std::string_view(eki.rx.data(), r.size), now);
     }
   }
   return true;

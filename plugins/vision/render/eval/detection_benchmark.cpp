@@ -65,11 +65,11 @@ DetectionBenchmarkResult run_detection_benchmark(const LabScene& lab, const doma
           std::vector<std::unique_ptr<vision::BallDetector>> detectors;
           detectors.push_back(std::make_unique<vision::BallDetector2018>(cam.id, o2018_full));
           detectors.push_back(std::make_unique<vision::BallDetector2018>(cam.id, o2018_roi));
-          detectors.push_back(std::make_unique<vision::UpdatedBallDetector>(cam.id, oup_full));
-          detectors.push_back(std::make_unique<vision::UpdatedBallDetector>(cam.id, oup_roi));
+          detectors.push_back(std::make_unique<vision::RedDifferenceBallDetector>(cam.id, oup_full));
+          detectors.push_back(std::make_unique<vision::RedDifferenceBallDetector>(cam.id, oup_roi));
           vision::UpdatedDetectorOptions oup_plain = oup_roi;
           oup_plain.split.enabled = false;  // the dissertation's pipeline exactly
-          detectors.push_back(std::make_unique<vision::UpdatedBallDetector>(cam.id, oup_plain));
+          detectors.push_back(std::make_unique<vision::RedDifferenceBallDetector>(cam.id, oup_plain));
           for (int f = 0; f < static_cast<int>(seq.frames.size()); ++f) {
             const double t = seq.t0 + f / seq.fps;
             DynamicScene dynamic(lab, seq.frames[f]);

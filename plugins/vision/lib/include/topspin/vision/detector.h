@@ -2,7 +2,7 @@
 // one 2D ball detection (or an explicit status) per frame out.
 //
 // What it is: the common part of BallDetector2018 (detector_2018.h, Tebbe et al. 2018 =
-// dissertation Appendix A section 2.1) and UpdatedBallDetector (detector_updated.h, dissertation
+// dissertation Appendix A section 2.1) and RedDifferenceBallDetector (detector_red_difference.h, dissertation
 // section 3.1, Algorithm 1): input validation, the queue of earlier frames (both pipelines compare
 // frame n with frame n-7), and the region-of-interest tracking of section 3.1 ("we restrict our
 // evaluation to a 160x160 pixel square centred on the expected position", roi_tracker.h) with the

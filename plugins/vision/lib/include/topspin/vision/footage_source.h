@@ -1,6 +1,6 @@
 // Real footage: frames of one camera from a video file or an image folder, with timestamps,
 // as 8-bit BGR images stamped with their exposure time, so the detectors run on recordings
-// exactly as on rendered frames (issue 4, item 6).
+// exactly as on rendered frames .
 //
 // Consumes: a path (a video file OpenCV's VideoCapture can open, or a folder of images read
 // with cv::imread in file-name order: png, jpg, jpeg, bmp, tif, tiff, pgm, ppm), timestamps

@@ -88,7 +88,7 @@ struct TriangulationOptions {
   // within ~1.5 px, a wrong blob is usually tens of pixels away). <= 0 or infinity disables
   // the gate.
   double max_reprojection_error_px = 4.0;
-  // Which gate. Default kPixels (the behaviour every earlier result was measured with).
+  // Which gate. Default kPixels, the plain threshold above; the node chooses its own default.
   TriangulationGate gate = TriangulationGate::kPixels;
   // Chi-square gate: pixel noise (standard deviation per image axis, distorted px) of every
   // camera when triangulate() is given no per-camera values. Default 1 px.

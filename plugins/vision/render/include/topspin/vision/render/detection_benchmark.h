@@ -23,7 +23,7 @@
 #include "topspin/vision/detection_eval.h"
 #include "topspin/vision/detector.h"
 #include "topspin/vision/detector_2018.h"
-#include "topspin/vision/detector_updated.h"
+#include "topspin/vision/detector_red_difference.h"
 #include "topspin/vision/render/camera_renderer.h"
 #include "topspin/vision/render/eval_set.h"
 

@@ -1,4 +1,4 @@
-// topspin-ch45 — the robot-control experiments of dissertation chapter 4.5 in the simulator.
+// topspin-motion-experiments — the robot-control experiments of dissertation chapter 4.5 in the simulator.
 //
 // Runs graphs/ch45_{move,velocity,corrections}[_cartesian|_eki].yaml (robot/MotionExperiment
 // driving the motion planner and RSI, or EKI, against the KR C4 simulator; virtual time,
@@ -11,7 +11,7 @@
 // Fig. 4.9 plot, rendered with OpenCV). Exit status 0 when every run finished with all its trials
 // and no controller violation, 1 otherwise, 2 on bad arguments.
 //
-//   topspin-ch45 [--graphs DIR] [--out DIR] [--trials N] [--max-corrections N] [--quick]
+//   topspin-motion-experiments [--graphs DIR] [--out DIR] [--trials N] [--max-corrections N] [--quick]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -90,7 +90,7 @@ struct Runner {
   void fail(const std::string& why) {
     all_ok = false;
     problems.push_back(why);
-    std::cerr << "topspin-ch45: " << why << "\n";
+    std::cerr << "topspin-motion-experiments: " << why << "\n";
   }
 };
 
@@ -148,7 +148,7 @@ void plot_corrections(const std::string& file, const std::vector<int>& ns, const
 }
 
 int usage(std::ostream& o, int code) {
-  o << "usage: topspin-ch45 [--graphs DIR] [--out DIR] [--trials N] [--max-corrections N] [--quick]\n"
+  o << "usage: topspin-motion-experiments [--graphs DIR] [--out DIR] [--trials N] [--max-corrections N] [--quick]\n"
        "  Runs the chapter 4.5 experiments (graphs/ch45_*.yaml) in the simulator and prints the\n"
        "  Table 4.8, Table 4.9 and Fig. 4.9 analogues beside the dissertation's numbers.\n"
        "  --graphs DIR          folder of the ch45_*.yaml graphs (default: the source tree's graphs/)\n"
@@ -182,7 +182,7 @@ int main(int argc, char** argv) {
       else if (a == "-h" || a == "--help") return usage(std::cout, 0);
       else return usage(std::cerr, 2);
     } catch (const std::exception& e) {
-      std::cerr << "topspin-ch45: " << e.what() << "\n";
+      std::cerr << "topspin-motion-experiments: " << e.what() << "\n";
       return usage(std::cerr, 2);
     }
   }
@@ -191,7 +191,7 @@ int main(int argc, char** argv) {
     max_corrections = 4;
   }
   if (run.trials < 1 || run.trials > 1000 || max_corrections < 1 || max_corrections > 50) return usage(std::cerr, 2);
-  for (const std::string& e : run.plugins.load_search_path()) std::cerr << "topspin-ch45: plugin: " << e << "\n";
+  for (const std::string& e : run.plugins.load_search_path()) std::cerr << "topspin-motion-experiments: plugin: " << e << "\n";
 
   const std::vector<Target> targets = quick ? std::vector<Target>{kTargets[1]} : kTargets;
   const std::vector<double> velocities = quick ? std::vector<double>{1.0, 0.4} : kVelocities;
@@ -276,7 +276,7 @@ int main(int argc, char** argv) {
   std::cout << md.str();
   if (!out.empty()) {
     std::filesystem::create_directories(out);
-    std::ofstream(out + "/ch45_results.md") << "<!-- written by build/bin/topspin-ch45 --out " << out << " -->\n" << md.str();
+    std::ofstream(out + "/ch45_results.md") << "<!-- written by build/bin/topspin-motion-experiments --out " << out << " -->\n" << md.str();
     std::ofstream(out + "/ch45_results.json") << results.dump(2) << "\n";
     try {
       plot_corrections(out + "/ch45_corrections.png", ns, series);

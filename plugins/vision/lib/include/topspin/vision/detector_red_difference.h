@@ -60,10 +60,10 @@ struct UpdatedDetectorOptions {
   MergedBlobSplit split;
 };
 
-class UpdatedBallDetector final : public BallDetector {
+class RedDifferenceBallDetector final : public BallDetector {
  public:
   // Throws std::invalid_argument on invalid options.
-  explicit UpdatedBallDetector(std::string camera_id, UpdatedDetectorOptions options = {});
+  explicit RedDifferenceBallDetector(std::string camera_id, UpdatedDetectorOptions options = {});
   const char* name() const override { return "updated"; }
   const UpdatedDetectorOptions& options() const { return options_; }
   // The blobs examined in the last searched region (for figures and diagnostics), and the

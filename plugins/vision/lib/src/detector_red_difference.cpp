@@ -1,5 +1,5 @@
-// Updated ball detector (dissertation section 3.1), see detector_updated.h.
-#include "topspin/vision/detector_updated.h"
+// Updated ball detector (dissertation section 3.1), see detector_red_difference.h.
+#include "topspin/vision/detector_red_difference.h"
 
 #include <opencv2/core/hal/intrin.hpp>
 
@@ -141,19 +141,19 @@ int safe_row_stride(const BlobRankingOptions& r, const MergedBlobSplit& split) {
   return stride;
 }
 
-UpdatedBallDetector::UpdatedBallDetector(std::string camera_id, UpdatedDetectorOptions options)
+RedDifferenceBallDetector::RedDifferenceBallDetector(std::string camera_id, UpdatedDetectorOptions options)
     : BallDetector(std::move(camera_id), options.common), options_(options) {
   if (std::string problem = validate(options_.ranking); !problem.empty()) {
-    throw std::invalid_argument("UpdatedBallDetector(" + camera_id_ + "): " + problem);
+    throw std::invalid_argument("RedDifferenceBallDetector(" + camera_id_ + "): " + problem);
   }
   if (options_.red_difference_threshold < 0 || options_.red_difference_threshold > 254) {
-    throw std::invalid_argument("UpdatedBallDetector(" + camera_id_ +
+    throw std::invalid_argument("RedDifferenceBallDetector(" + camera_id_ +
                                 "): red_difference_threshold must be in 0..254");
   }
   row_stride_ = safe_row_stride(options_.ranking, options_.split);
 }
 
-void UpdatedBallDetector::split_merged_blobs(const cv::Mat& current, const cv::Mat& previous,
+void RedDifferenceBallDetector::split_merged_blobs(const cv::Mat& current, const cv::Mat& previous,
                                              const cv::Rect& region,
                                              const std::optional<Eigen::Vector2d>& reference) {
   const MergedBlobSplit& o = options_.split;
@@ -193,7 +193,7 @@ void UpdatedBallDetector::split_merged_blobs(const cv::Mat& current, const cv::M
   rank_blobs(pieces_, current, previous, gate_, region, reference, options_.ranking, split_selection_);
 }
 
-BallDetector::RegionResult UpdatedBallDetector::find_in_region(
+BallDetector::RegionResult RedDifferenceBallDetector::find_in_region(
     const cv::Mat& current, const cv::Mat& previous, const cv::Rect& region,
     const std::optional<Eigen::Vector2d>& reference) {
   RegionResult result;
