@@ -7,7 +7,7 @@
 #   face toward the opponent; Start = the ready pose, racket at (0.05, 0, 0.25) m.
 #   build/bin/topspin run graphs/ch45_move.yaml --summary /tmp/m.json \
 #       --set 'nodes.experiment.params.target=[0.10, 0.25, 0.35]'
-# build/bin/topspin-ch45 runs every variant and prints the tables (docs/robot.md).
+# build/bin/topspin-motion-experiments runs every variant and prints the tables (docs/robot.md).
 settings:
   clock: virtual
   seed: 1

@@ -1,4 +1,4 @@
-# Drill (issue 7 item 5, dissertation Appendix C): oscillating ball machine (topspin medium, head sweeping across the table), goal (2.4, 0), in the closed-loop simulator,
+# Drill (dissertation Appendix C): oscillating ball machine (topspin medium, head sweeping across the table), goal (2.4, 0), in the closed-loop simulator,
 # the stroke learned online by policy/LearnedStroke (graphs/drill_common.yaml; the machine settings: graphs/drill_ball_machine_common.yaml); 200 robot strokes.
 #   build/bin/topspin run graphs/drill_ball_machine_oscillating.yaml --summary /tmp/drill_ball_machine_oscillating.json
 # The per-stroke outcomes (error to the goal, landing point, reward) are the learning curve:

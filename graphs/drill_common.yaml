@@ -1,4 +1,4 @@
-# The drills' shared graph (issue 7 item 5, dissertation Appendix C): the closed-loop simulator
+# The drills' shared graph (dissertation Appendix C): the closed-loop simulator
 # (graphs/sim_rally.yaml: observation model, EKF + spin, predictor, motion planner, RSI, KR C4
 # simulator, racket contact) with the stroke learned online by policy/LearnedStroke (APRG) from
 # the referee's outcomes; 200 robot strokes, then the run stops. Each graphs/drill_<name>.yaml

@@ -1,4 +1,4 @@
-# Drill (issue 7 item 5, dissertation Appendix C): I-play: rally along the middle, topspin and backspin mixed, goal (2.4, 0), in the closed-loop simulator,
+# Drill (dissertation Appendix C): I-play: rally along the middle, topspin and backspin mixed, goal (2.4, 0), in the closed-loop simulator,
 # the stroke learned online by policy/LearnedStroke (graphs/drill_common.yaml); 200 robot strokes.
 #   build/bin/topspin run graphs/drill_i_play.yaml --summary /tmp/drill_i_play.json
 # The per-stroke outcomes (error to the goal, landing point, reward) are the learning curve:

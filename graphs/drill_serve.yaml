@@ -1,4 +1,4 @@
-# Drill (issue 7 item 5, dissertation Appendix C): serve: "the human always plays the same serve"
+# Drill (dissertation Appendix C): serve: "the human always plays the same serve"
 # (ch. 4.4), here a backspin serve every ball (topspin_probability 0; magnitude 30-90 rad/s, the
 # world's scatter of placement and execution), goal (2.0, 0), in the closed-loop simulator, the
 # stroke learned online by policy/LearnedStroke (graphs/drill_common.yaml); 200 robot strokes.

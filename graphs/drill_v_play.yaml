@@ -1,4 +1,4 @@
-# Drill (issue 7 item 5, dissertation Appendix C): V-play: the opponent alternates its placements between the robot's two sides, goal (2.4, 0), in the closed-loop simulator,
+# Drill (dissertation Appendix C): V-play: the opponent alternates its placements between the robot's two sides, goal (2.4, 0), in the closed-loop simulator,
 # the stroke learned online by policy/LearnedStroke (graphs/drill_common.yaml); 200 robot strokes.
 #   build/bin/topspin run graphs/drill_v_play.yaml --summary /tmp/drill_v_play.json
 # The per-stroke outcomes (error to the goal, landing point, reward) are the learning curve:

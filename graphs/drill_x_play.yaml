@@ -1,4 +1,4 @@
-# Drill (issue 7 item 5, dissertation Appendix C): X-play: crossing, the robot's goals alternate (2.2, -0.3) and (2.2, 0.3), in the closed-loop simulator,
+# Drill (dissertation Appendix C): X-play: crossing, the robot's goals alternate (2.2, -0.3) and (2.2, 0.3), in the closed-loop simulator,
 # the stroke learned online by policy/LearnedStroke (graphs/drill_common.yaml); 200 robot strokes.
 #   build/bin/topspin run graphs/drill_x_play.yaml --summary /tmp/drill_x_play.json
 # The per-stroke outcomes (error to the goal, landing point, reward) are the learning curve:

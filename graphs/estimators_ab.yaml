@@ -1,4 +1,4 @@
-# A/B evaluation of the four state estimators (issue 3; Table 4.6, Table III, Table 4.4 and
+# A/B evaluation of the four state estimators (Table 4.6, Table III, Table 4.4 and
 # Appendix A Tables 1-2 analogues): the simulated ball machine with the nine settings of Table
 # 4.4, N balls each (default 50), seen by the observation model with 2 mm noise (and its default
 # dropouts, random outliers, timestamp jitter and 12 ms latency). ONE stream of observations

@@ -1,4 +1,4 @@
-# The main job (issue 6 item 6): the simulated rally, the whole chain in a closed loop. A human
+# The main job: the simulated rally, the whole chain in a closed loop. A human
 # opponent plays I-play with topspin and backspin mixed; the robot sees the ball only through the
 # observation model (150 Hz, 2.5 mm noise, dropouts, outliers, 12 ms latency), estimates and
 # predicts it, chooses the stroke (the face angle that lands the return on the target by the

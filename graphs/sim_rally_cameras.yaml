@@ -1,4 +1,4 @@
-# graphs/sim_rally.yaml with the robot's eyes rendered instead of modelled (issue 6 item 6, the
+# graphs/sim_rally.yaml with the robot's eyes rendered instead of modelled (the
 # observation switch): four simulated ceiling cameras (sim/Camera, Embree: ball with motion blur,
 # noise), the ball detectors (vision/DetectorUpdated, ROI tracking), the synchroniser and
 # vision/Triangulation replace sim/ObservationModel - the fragment graphs/vision_cameras.yaml,

@@ -1,4 +1,4 @@
-# The ball-flight estimators on observations that came through image processing (issue 4 item 8):
+# The ball-flight estimators on observations that came through image processing:
 #
 #   world (sim/BallWorld: ball machine, topspin medium, 10 balls, one every 1.5 s)
 #     -> cam0..cam3 (sim/Camera, Embree) -> det0..det3 (vision/DetectorUpdated, ROI tracking)

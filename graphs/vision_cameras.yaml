@@ -1,4 +1,4 @@
-# Fragment: the rendered camera chain that replaces sim/ObservationModel (issue 4 item 8).
+# Fragment: the rendered camera chain that replaces sim/ObservationModel.
 #
 #   world.truth (any sim/BallWorld node named `world`)
 #     -> cam0..cam3 (sim/Camera: the four ceiling cameras of graphs/vision_rig.yaml, Embree,

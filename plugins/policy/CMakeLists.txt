@@ -1,5 +1,5 @@
-# Plugin "policy": learning the stroke (dissertation ch. 4.4, Appendix C; issue 7) and the
-# heuristic stroke (Appendix B VI; issue 6 item 5).
+# Plugin "policy": learning the stroke (dissertation ch. 4.4, Appendix C) and the
+# heuristic stroke (Appendix B VI).
 #   lib/    topspin_policy_lib: the one-step environment and the paper's simulation, APRG / PRG /
 #           DDPG / TD3 on libtorch, policy snapshots, the policy file format, the online
 #           learner, training runs, hyperparameter search and the learn-* commands

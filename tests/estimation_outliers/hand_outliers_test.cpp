@@ -1,7 +1,7 @@
 // The OutlierFilter in a rally: the robot's return flies toward the player (+x), the player hits
 // it back, and for the first 0.08 s of the new flight the detector sees the player's hand or
 // racket instead of the ball with probability 0.3 per frame, 0.05-0.25 m from the ball on the
-// +x side (the observation model of sim/ObservationModel, issue 6). There is no time gap at the
+// +x side (the observation model of sim/ObservationModel). There is no time gap at the
 // stroke, so the filter meets it in its forward phase. Before the fix, a hand detection one or
 // two frames after the stroke often lay within the threshold of the *old* trajectory's
 // extrapolation (the old ball flew on toward +x, where the hand is) and was released as an
@@ -169,8 +169,8 @@ TEST(OutlierFilterHandOutliers, HandDetectionsAfterTheStrokeAreRejectedAndTheBal
   std::printf("hand detections %d, leaked %d, new flight started by the hand %d, early ball detections lost %d of %d, "
               "incoming lost %d, first release after the stroke: median %d frames, p95 %d, never %d\n",
               hands, leaked, first_hand, lost_early, early_ball, lost_incoming, median, p95, never);
-  // Before the fix (2026-12-13): 111 of 522 hand detections leaked, 23 strokes started at the
-  // hand, 168 of 1680 early ball detections lost, p95 latency 9 frames.
+  // Without the held-back confirmation (old_confirm_count 1) about a fifth of the hand
+  // detections leak and strokes start at the hand: docs/estimation.md.
   EXPECT_EQ(never, 0);
   EXPECT_LE(leaked, hands / 50);              // < 2 % of the hand detections get through
   // A hand detection in the very first frame after the stroke that lies where the old ball

@@ -7,7 +7,7 @@ topspin_add_test(framework_graph_test
   LABELS framework)
 target_include_directories(framework_graph_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
-# The 200-node load-time target of issue 2, as a Google Benchmark (benchmarks/ belongs to no
+# The 200-node graph load time, as a Google Benchmark (benchmarks/ belongs to no
 # graph-owned folder, so it is defined here; its executable lands in the build's benchmarks/).
 if(TOPSPIN_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

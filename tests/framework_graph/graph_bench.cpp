@@ -1,5 +1,4 @@
-// Benchmark: loading a 200-node graph (issue 2: "a 200-node graph must validate in well under
-// 100 ms"). The graph is a ticker, 99 generic relays ($T, so unification does real work), 99
+// Benchmark: loading a 200-node graph (a 200-node graph must validate in well under 100 ms). The graph is a ticker, 99 generic relays ($T, so unification does real work), 99
 // Scalar filters with a parameter each, and a recorder fed by every filter (fan-in), written as
 // one YAML text. Parse (YAML, composition) and validation are timed apart and together.
 #include <benchmark/benchmark.h>

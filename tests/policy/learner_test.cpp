@@ -479,10 +479,10 @@ TEST_F(LearnerTest, BoundedRunAprgBeatsDdpgAndTd3OnTheSameSeed) {
   EXPECT_LT(aprg.final_goal_error, td3.final_goal_error);
 }
 
-// The targets of issue 7 on the one-step simulation, measured exactly as `topspin learn-compare
+// The learning targets on the one-step simulation, measured exactly as `topspin learn-compare
 // --seeds 5 --episodes 200` does (same seeds 1-5, same held-out test set of 100 balls): APRG's
 // mean goal error after 200 episodes <= 40 mm (the paper: 40.6 mm) and below DDPG's and TD3's.
-// About 3-6 minutes on one core (167 s on 2026-12-13); run with TOPSPIN_LONG_TESTS=1.
+// Several minutes on one core; run with TOPSPIN_LONG_TESTS=1.
 TEST(LearnerLong, AprgReachesFortyMillimetresAfter200EpisodesAndBeatsDdpgAndTd3OnFiveSeeds) {
   const char* env = std::getenv("TOPSPIN_LONG_TESTS");
   if (env == nullptr || std::string(env) != "1") GTEST_SKIP() << "set TOPSPIN_LONG_TESTS=1 (about 6 minutes)";

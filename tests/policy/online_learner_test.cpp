@@ -156,7 +156,7 @@ TEST(OnlineLearner, BackgroundSuggestionsNeverWaitForTraining) {
   EXPECT_EQ(on.stats().dropped, 0);
 }
 
-// The closed-loop drills' bookkeeping (issue 7, docs/learning.md "Drills"): the stroke learned
+// The closed-loop drills' bookkeeping (docs/learning.md "Drills"): the stroke learned
 // from is the one the robot executed. Once a flight's action is held (the planner refuses late
 // changes), later refinements do not change it; the transition stores the held action with the
 // state it was computed from (as a residual on that state's base stroke), not a later state:

@@ -1,6 +1,6 @@
 // Evaluation of triangulation accuracy against truth (Appendix A Table 3 analogue): 2 and 4
 // cameras, linear vs iterative, 0.5 px pixel noise, on the real ball flights of the MPI-IS data
-// set brought into the table frame. Targets (issue 4): <= 2 mm RMS with 4 cameras, iterative
+// set brought into the table frame. Targets: <= 2 mm RMS with 4 cameras, iterative
 // better than linear.
 #include "topspin/vision/triangulation_evaluation.h"
 

@@ -49,7 +49,7 @@ struct EkfOptions {
   // detection that reached the start of a flight), the filter waits for one more observation
   // and initialises from the best consistent subset of init_observations, dropping the odd one
   // (at most 2 extra observations are waited for; then the oldest is dropped). Costs one frame
-  // only when the check fails. Default 0.03; 0 disables (the behaviour before 2026-12-13).
+  // only when the check fails. Default 0.03; 0 disables the check.
   double init_outlier_threshold = 0.03;
   // The filter reports kNoEstimate until it has used this many observations (>= init).
   // Default 3.

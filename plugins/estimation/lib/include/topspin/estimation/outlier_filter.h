@@ -77,8 +77,7 @@ struct OutlierFilterOptions {
   // rejected. Default 8 (53 ms at 150 Hz).
   int confirm_window = 8;
   // Consecutive observations that must fit the old trajectory, while others are held back,
-  // before the old trajectory is trusted again (>= 1; 1 is the behaviour before 2026-12-13:
-  // the first fitting observation is released at once). Default 2.
+  // before the old trajectory is trusted again (>= 1; 1 releases the first fitting observation at once). Default 2.
   int old_confirm_count = 2;
   // Largest speed [m/s] of a new-piece hypothesis (two held-back observations). Default 30.
   double max_speed = 30.0;

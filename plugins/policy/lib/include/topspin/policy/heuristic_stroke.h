@@ -1,5 +1,5 @@
 // HeuristicStroke: the hand-made stroke of the spin-play demonstration (dissertation Appendix B,
-// section VI; issue 6 item 5).
+// section VI).
 //
 // Consumes: the predicted ball state at hitting time (position, velocity, spin) and a target
 //           point on the opponent's half.

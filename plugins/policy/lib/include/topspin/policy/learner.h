@@ -25,7 +25,7 @@
 // A failed stroke (missed, refused by the robot layer, no landing) is stored with the
 // pseudo-outcome failure_outcome(state): landing point = the hitting point's (x, y), height 0,
 // i.e. "the ball stayed at the robot": the critic learns that the action's region is bad, so
-// the actor moves away from it (issue 7, Safety).
+// the actor moves away from it.
 //
 // Inputs of the networks: the state standardised with the warm-up's statistics, the goal
 // relative to the goal region, the critics' action input standardised with the warm-up
@@ -95,9 +95,9 @@ struct LearnerOptions {
   bool normalize_actions = true;
   // Minibatch size (capped at the buffer size). Default 64.
   int batch_size = 64;
-  // Minibatch updates per train() call (one call per episode after the warm-up). Default 30
-  // (with the 3-critic ensemble: 40 gave 36.9 mm but an update of 122 ms CPU, over issue 7's
-  // 100 ms; 30 keeps both targets, docs/learning.md sections 6 and 8).
+  // Minibatch updates per train() call (one call per episode after the warm-up). Default 30:
+  // more steps learn faster but make an update slower than the time between two balls allows
+  // (the trade-off is measured in docs/learning.md sections 6 and 8).
   int train_steps = 30;
   // Episodes of the warm-up phase (safe action + noise, no training). Default 30 (the paper).
   int warmup_episodes = 30;

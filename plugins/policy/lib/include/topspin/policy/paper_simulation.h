@@ -56,7 +56,7 @@ struct StrokeKind {
 };
 
 // The rally strokes of the default distribution: topspin drives and backspin pushes mixed
-// (issue 6's rally: "topspin and backspin mixed"), spins from dissertation Table 4.5 (their
+// (the human opponent of the rally), spins from dissertation Table 4.5 (their
 // sidespin components included).
 std::vector<StrokeKind> default_human_strokes();
 // A sidespin stroke (Table 4.5's sidespin rows, both sides), for harder distributions

@@ -28,7 +28,7 @@
 // The racket centre is placed one ball radius behind the ball centre along the normal, so that
 // at hitting time the ball touches the face: position = hitting_point - ball_radius * n.
 //
-// ActionBox is the safe box of the Safety rules (issue 7): every action the learner or its
+// ActionBox is the safe box of the Safety rules: every action the learner or its
 // exploration asks for is clamped into it; its bounds are parameters of the robot set-up.
 #pragma once
 
@@ -66,7 +66,7 @@ double goal_error(const OutcomeVector& outcome, const GoalVector& goal);
 // The safe action box (per component lower and upper bound, yaw/pitch in rad, speed in m/s).
 struct ActionBox {
   // Default: yaw in [-40, 40] deg, pitch in [-60, 45] deg, speed in [0.3, 3.0] m/s: the range
-  // a KR6 R900 reaches with a racket in front of the table (issue 5's limits); narrow it for a
+  // a KR6 R900 reaches with a racket in front of the table; narrow it for a
   // real robot set-up.
   ActionVector lower = ActionVector(-0.6981317007977318, -1.0471975511965976, 0.3);
   ActionVector upper = ActionVector(0.6981317007977318, 0.7853981633974483, 3.0);
