@@ -117,7 +117,7 @@ class RealtimeExecutor final : public Executor {
                                 [this] { return shared_.stop.load() || outstanding_.load() == 0; })) {
         if (cancel && cancel->load()) {
           lock.unlock();
-          shared_.stop_with("interrupted");
+          shared_.stop_with("interrupted", RunStatus::kInterrupted);
           lock.lock();
         }
       }

@@ -59,7 +59,7 @@ class VirtualExecutor final : public Executor {
     std::uint64_t iterations = 0;
     while (!shared_.stop.load(std::memory_order_relaxed)) {
       if (cancel && (++iterations & 1023) == 0 && cancel->load(std::memory_order_relaxed)) {
-        shared_.stop_with("interrupted");
+        shared_.stop_with("interrupted", RunStatus::kInterrupted);
         break;
       }
       Event e;

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cerrno>
+#include <csignal>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -31,15 +32,21 @@ void RunShared::fail(const std::string& node, const std::string& text) {
       failed_node = node;
       error = text;
       if (stop_reason.empty()) stop_reason = "node '" + node + "' failed";
+      status = RunStatus::kFailed;
+      status_set = true;
     }
   }
   stop.store(true);
 }
 
-void RunShared::stop_with(const std::string& reason) {
+void RunShared::stop_with(const std::string& reason, RunStatus why) {
   {
     std::lock_guard lock(mutex);
     if (stop_reason.empty()) stop_reason = reason;
+    if (!status_set) {
+      status = why;
+      status_set = true;
+    }
   }
   stop.store(true);
 }
@@ -122,6 +129,11 @@ void NodeRuntime::finish() {
 
 void NodeRuntime::request_stop(std::string reason) {
   shared->stop_with(fmt::format("node '{}' requested a stop: {}", def->name, reason));
+  executor->stop_requested();
+}
+
+void NodeRuntime::request_safety_stop(std::string reason) {
+  shared->stop_with(fmt::format("node '{}' requested a safety stop: {}", def->name, reason), RunStatus::kStopped);
   executor->stop_requested();
 }
 
@@ -356,6 +368,7 @@ RunResult run_graph(const ResolvedGraph& graph, const RunOptions& options) {
   {
     std::lock_guard lock(shared.mutex);
     result.ok = shared.error.empty();
+    result.status = result.ok ? shared.status : RunStatus::kFailed;
     result.failed_node = shared.failed_node;
     result.error = shared.error;
     result.stop_reason = shared.stop_reason.empty() ? "no work left" : shared.stop_reason;
@@ -383,6 +396,26 @@ RunResult run_graph(const ResolvedGraph& graph, const RunOptions& options) {
     result.stats.nodes.push_back(s);
   }
   return result;
+}
+
+const char* to_string(RunStatus status) {
+  switch (status) {
+    case RunStatus::kFinished: return "finished";
+    case RunStatus::kStopped: return "stopped";
+    case RunStatus::kInterrupted: return "interrupted";
+    case RunStatus::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+int run_exit_code(const RunResult& result, int signal) {
+  switch (result.status) {
+    case RunStatus::kFinished: return 0;
+    case RunStatus::kInterrupted: return 128 + (signal > 0 ? signal : SIGINT);
+    case RunStatus::kStopped:
+    case RunStatus::kFailed: return 1;
+  }
+  return 1;
 }
 
 std::string RunStats::format_table() const {

@@ -73,10 +73,12 @@ struct RunShared {
   std::atomic<bool> stop{false};
   std::mutex mutex;  // guards everything below
   std::string stop_reason;
+  RunStatus status = RunStatus::kFinished;  // of the first stop_with()/fail()
+  bool status_set = false;
   std::string failed_node, error;
   Json summary = Json::object();
   void fail(const std::string& node, const std::string& error);
-  void stop_with(const std::string& reason);
+  void stop_with(const std::string& reason, RunStatus status = RunStatus::kFinished);
 };
 
 struct NodeRuntime final : NodeContext {
@@ -119,6 +121,7 @@ struct NodeRuntime final : NodeContext {
   void call_at(Time t, std::function<void()> callback) override;
   void finish() override;
   void request_stop(std::string reason) override;
+  void request_safety_stop(std::string reason) override;
   void report(std::string_view key, Json value) override;
   const Json& run_manifest() const override { return shared->manifest; }
 

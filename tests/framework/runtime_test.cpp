@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <csignal>
 #include <filesystem>
 #include <chrono>
 #include <random>
@@ -176,6 +177,30 @@ class FrameSink final : public Node {
   }
 };
 
+// Ends the run at the `at`-th message: as a safety stop (safety: true) or as "the graph is done".
+class Ender final : public Node {
+ public:
+  static NodeSpec spec() {
+    return NodeSpec("test/Ender", "ends the run at a message")
+        .add_input(PortSpec{"in", kScalar, ""})
+        .param(ParamSpec::integer("at", 5).min(1))
+        .param(ParamSpec::boolean("safety", true));
+  }
+  void configure(NodeContext& ctx) override {
+    const std::int64_t at = ctx.params().integer("at");
+    const bool safety = ctx.params().boolean("safety");
+    ctx.on_packet("in", [this, &ctx, at, safety](const Packet&) {
+      if (++n_ != at) return;
+      if (safety) ctx.request_safety_stop("joint 3 over its limit");
+      else ctx.request_stop("enough messages");
+    });
+  }
+  void stop(NodeContext& ctx) override { ctx.report("received", n_); }
+
+ private:
+  std::int64_t n_ = 0;
+};
+
 TestRegistry& registry() {
   static TestRegistry* r = [] {
     auto* reg = new TestRegistry(&core_plugins());
@@ -187,6 +212,7 @@ TestRegistry& registry() {
     reg->add<SlowSink>();
     reg->add<FrameSource>();
     reg->add<FrameSink>();
+    reg->add<Ender>();
     return reg;
   }();
   return *r;
@@ -301,6 +327,74 @@ TEST(Failures, ThrowingNodeStopsTheGraphCleanly) {
     EXPECT_EQ(r.error, "deliberate failure at message 7");
     EXPECT_EQ(g_stops.load(), 2) << "every started node is stopped, the failing one too";
   }
+}
+
+TEST(EndingARun, ASafetyStopEndsTheRunAsStoppedWithItsReasonAndExit1) {
+  GraphBuilder b(registry());
+  b.log_level("off");
+  b.node("src", "core/Ticker", {{"period", 0.001}, {"count", std::int64_t{100}}});
+  b.node("guard", "test/Ender", {{"at", std::int64_t{5}}, {"safety", true}}).edge("src.out", "guard.in");
+  b.node("other", "test/StopCounter");
+  for (ClockMode clock : {ClockMode::kVirtual, ClockMode::kRealtime}) {
+    g_stops = 0;
+    b.clock(clock);
+    RunResult r = run_graph(b.build());
+    EXPECT_EQ(r.status, RunStatus::kStopped);
+    EXPECT_STREQ(to_string(r.status), "stopped");
+    EXPECT_TRUE(r.ok) << "a safety stop is no node failure: " << r.error;
+    EXPECT_EQ(r.stop_reason, "node 'guard' requested a safety stop: joint 3 over its limit");
+    EXPECT_EQ(run_exit_code(r), 1);
+    EXPECT_EQ(g_stops.load(), 1) << "every started node is stopped";
+    if (clock == ClockMode::kVirtual) EXPECT_EQ(r.summary["guard"]["received"], 5);
+  }
+}
+
+TEST(EndingARun, RequestStopIsTheGraphBeingDone) {
+  GraphBuilder b(registry());
+  b.log_level("off");
+  b.node("src", "core/Ticker", {{"period", 0.001}, {"count", std::int64_t{100}}});
+  b.node("referee", "test/Ender", {{"at", std::int64_t{7}}, {"safety", false}}).edge("src.out", "referee.in");
+  RunResult r = run_graph(b.build());
+  EXPECT_EQ(r.status, RunStatus::kFinished);
+  EXPECT_EQ(r.stop_reason, "node 'referee' requested a stop: enough messages");
+  EXPECT_EQ(r.summary["referee"]["received"], 7);
+  EXPECT_EQ(run_exit_code(r), 0);
+}
+
+TEST(EndingARun, CancelIsAnInterruptWithTheSignalsExitCode) {
+  GraphBuilder b(registry());
+  b.log_level("off");
+  b.node("src", "core/Ticker", {{"period", 0.001}});  // never ends by itself
+  b.node("sink", "core/Counter").edge("src.out", "sink.in");
+  for (ClockMode clock : {ClockMode::kVirtual, ClockMode::kRealtime}) {
+    b.clock(clock);
+    std::atomic<bool> cancel{false};
+    RunOptions o;
+    o.cancel = &cancel;
+    std::thread t([&cancel] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      cancel.store(true);
+    });
+    RunResult r = run_graph(b.build(), o);
+    t.join();
+    EXPECT_EQ(r.status, RunStatus::kInterrupted);
+    EXPECT_EQ(r.stop_reason, "interrupted");
+    EXPECT_TRUE(r.ok);
+    EXPECT_GT(r.summary["sink"]["count"].get<int>(), 0);
+    EXPECT_EQ(run_exit_code(r, SIGINT), 130);
+    EXPECT_EQ(run_exit_code(r, SIGTERM), 143);
+  }
+}
+
+TEST(EndingARun, AThrowingNodeIsFailedWithExit1) {
+  GraphBuilder b(registry());
+  b.log_level("off");
+  b.node("src", "core/Ticker", {{"period", 0.001}, {"count", std::int64_t{100}}});
+  b.node("bad", "test/Thrower", {{"fail_at", std::int64_t{3}}}).edge("src.out", "bad.in");
+  RunResult r = run_graph(b.build());
+  EXPECT_EQ(r.status, RunStatus::kFailed);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(run_exit_code(r), 1);
 }
 
 TEST(Failures, StampsGoingBackwardsOnAPortAreRefused) {

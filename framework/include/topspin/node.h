@@ -7,8 +7,8 @@
 //   configure(ctx)  read parameters, register input handlers and timers   (once, before any data)
 //   start(ctx)      the run begins (virtual or real time 0); sources may publish from here on
 //   handlers        input handlers and timer callbacks, as data and time arrive
-//   stop(ctx)       the run ends (duration reached, every source finished, stop requested, or a
-//                   node failed); flush and close files here
+//   stop(ctx)       the run ends (duration reached, every source finished, stop requested, safety
+//                   stop requested, interrupted, or a node failed); flush and close files here
 //
 // Guarantees the runtime gives every node:
 //   * Callbacks of one node never run concurrently (configure, start, handlers, timers and stop
@@ -241,6 +241,11 @@ class NodeContext {
   // strokes).
   virtual void finish() = 0;
   virtual void request_stop(std::string reason) = 0;
+  // A safety stop: end the whole run now because it must not go on (a controller refused a
+  // command, a robot stopped), where request_stop() says the graph is done. Every started node is
+  // stopped cleanly as on any end; the run's status is "stopped" with this reason, and
+  // `topspin run` exits 1.
+  virtual void request_safety_stop(std::string reason) = 0;
 
   // Metrics for `topspin run --summary FILE.json`, keyed by node name, then by key.
   virtual void report(std::string_view key, Json value) = 0;

@@ -60,8 +60,16 @@ struct RunStats {
   Json to_json() const;
 };
 
+// How a run ended. kFinished: the graph is done (no work left, the duration reached, a node's
+// request_stop). kStopped: a node asked for a safety stop (request_safety_stop). kInterrupted:
+// RunOptions::cancel was set (SIGINT/SIGTERM). kFailed: a node threw, or a connected input had no
+// handler. The first cause wins, except that a failure always makes the run kFailed.
+enum class RunStatus { kFinished, kStopped, kInterrupted, kFailed };
+const char* to_string(RunStatus status);  // "finished", "stopped", "interrupted", "failed"
+
 struct RunResult {
-  bool ok = true;
+  RunStatus status = RunStatus::kFinished;
+  bool ok = true;                    // status != kFailed
   std::string failed_node;           // set when a node threw
   std::string error;                 // the failure text
   std::string stop_reason;           // why the run ended
@@ -70,6 +78,10 @@ struct RunResult {
 };
 
 RunResult run_graph(const ResolvedGraph& graph, const RunOptions& options = {});
+
+// The process exit code for a run: 0 finished, 1 stopped or failed, 128 + `signal` interrupted
+// (130 for SIGINT, 143 for SIGTERM, the shell's convention; SIGINT when `signal` is 0).
+int run_exit_code(const RunResult& result, int signal = 0);
 
 // The libraries' own logging (glog, through which Ceres logs) goes into the project's log: the
 // spdlog logger "glog" (library_log()) on the run's sink, at `level` (trace .. off); nothing is

@@ -408,7 +408,7 @@ class KukaSimulatorNode final : public Node {
       stop_reported_ = true;
       ctx.log().error("controller stopped: {}", r.error);
       if (publish) event(ctx, "controller_stopped", {{"error", r.error}});
-      if (publish && end_run_on_stop_) ctx.request_stop("controller stopped: " + r.error);
+      if (publish && end_run_on_stop_) ctx.request_safety_stop("controller stopped: " + r.error);
     }
   }
 
