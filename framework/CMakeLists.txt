@@ -53,8 +53,9 @@ endif()
 
 file(GLOB _cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 if(_cli_sources)
+  find_package(CLI11 CONFIG REQUIRED)  # Debian: libcli11-dev
   add_executable(topspin ${_cli_sources})
-  target_link_libraries(topspin PRIVATE topspin_core)
+  target_link_libraries(topspin PRIVATE topspin_core CLI11::CLI11)
   install(TARGETS topspin RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 

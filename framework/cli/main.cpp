@@ -1,13 +1,18 @@
 // The `topspin` command line tool.
 //
-//   topspin run GRAPH [options]          run a graph (exit 0 ok, 1 run-time failure, 2 invalid input)
+//   topspin run GRAPH [options]          run a graph (exit 0 finished, 1 stopped or failed, 2 invalid
+//                                        input, 130/143 interrupted by SIGINT/SIGTERM); --help
 //   topspin validate GRAPH [--set K=V]   check a graph without running it
 //   topspin graph GRAPH --format dot|mermaid
 //   topspin plugins [--json]             every node type with its ports and parameters
 //   topspin describe TYPE [--json]       one node type
 //   topspin mcap info|cat FILE ...       quick looks into MCAP recordings (mcap_command.cpp)
 //   topspin <command> ...                commands contributed by plugins (otg, calibrate, ...)
+#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <atomic>
 
 #include <csignal>
 #include <cstring>
@@ -31,18 +36,18 @@ using topspin::Json;
 constexpr int kOk = 0, kRunFailure = 1, kInvalidInput = 2;
 
 std::atomic<bool> g_interrupted{false};
-extern "C" void on_signal(int) { g_interrupted.store(true); }
 
 const char* kUsage = R"(usage: topspin <command> [arguments]
 
 commands:
-  run GRAPH [options]        run a graph
+  run GRAPH [options]        run a graph (`topspin run --help`: every option)
       --set KEY=VALUE          override a graph value (repeatable), e.g.
                                --set nodes.est.type=estimation/Ekf --set nodes.est.params.window=12
       --clock virtual|realtime --duration SECONDS --seed N
       --stats                  print per-edge and per-node statistics at the end
       --stats-json FILE        write those statistics as JSON
-      --summary FILE.json      write the metrics nodes report, keyed by node name
+      --summary FILE.json      write the metrics nodes report, keyed by node name, and
+                               run: {status, reason, exit_code}
       --record FILE.mcap       record outputs into an MCAP file
       --record-outputs A,B     only these outputs ("node.port"); default: all
       --record-compression C   zstd (default), lz4 or none
@@ -58,6 +63,7 @@ commands:
   help                       this text; `topspin --version` prints the version
 
 exit codes: 0 success, 1 run-time failure, 2 invalid input
+  run: 0 finished, 1 stopped by a node's safety stop or failed, 130 interrupted by SIGINT, 143 by SIGTERM
 )";
 
 struct Args {
@@ -225,35 +231,114 @@ int cmd_validate_or_graph(Args& args, bool render) {
   return kOk;
 }
 
+// Edit distance, for naming the option a mistyped one was meant to be.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// Throws invalid_argument for the first argument CLI11 left over: an unknown option names itself
+// and the closest option `app` knows, a stray word names itself.
+void refuse_extras(const CLI::App& app, const std::vector<std::string>& extras) {
+  if (extras.empty()) return;
+  std::string arg = extras.front();
+  for (const std::string& e : extras)
+    if (!e.empty() && e[0] == '-') {
+      arg = e;
+      break;
+    }
+  if (arg.rfind("--", 0) != 0 && !(arg.size() == 2 && arg[0] == '-'))
+    throw std::invalid_argument("unexpected argument '" + arg + "' (see `" + app.get_name() + " --help`)");
+  const std::size_t eq = arg.find('=');
+  if (eq != std::string::npos) arg.resize(eq);
+  std::string best;
+  std::size_t best_distance = std::string::npos;
+  for (const CLI::Option* o : app.get_options()) {
+    for (const std::string& name : o->get_lnames()) {
+      const std::size_t d = edit_distance(arg, "--" + name);
+      if (d < best_distance) best_distance = d, best = "--" + name;
+    }
+  }
+  std::string text = "unknown option '" + arg + "'";
+  // Only a near miss is a suggestion; past a third of the word it is another word.
+  if (!best.empty() && best_distance <= std::max<std::size_t>(2, arg.size() / 3)) text += "; did you mean '" + best + "'?";
+  throw std::invalid_argument(text + " (see `" + app.get_name() + " --help`)");
+}
+
+std::atomic<int> g_signal{0};
+extern "C" void on_run_signal(int sig) {
+  int none = 0;
+  g_signal.compare_exchange_strong(none, sig);
+  g_interrupted.store(true);
+}
+
+const char* signal_name(int sig) { return sig == SIGTERM ? "SIGTERM" : sig == SIGINT ? "SIGINT" : "a signal"; }
+
 int cmd_run(Args& args) {
-  const std::string file = args.next("graph file");
+  std::string file;
   std::vector<std::string> overrides, record_outputs;
-  std::string summary_file, stats_json, record_file, record_compression, log_level;
+  std::string summary_file, stats_json, record_file, record_compression, log_level, clock, seed;
+  double duration = 0;
   bool stats = false;
   topspin::RunOptions options;
-  while (!args.done()) {
-    const std::string a = args.next("option");
-    if (a == "--set") overrides.push_back(args.next("KEY=VALUE after --set"));
-    else if (a == "--clock") {
-      const std::string c = args.next("clock");
-      if (c == "virtual") options.clock = topspin::ClockMode::kVirtual;
-      else if (c == "realtime") options.clock = topspin::ClockMode::kRealtime;
-      else throw std::invalid_argument("--clock must be virtual or realtime");
-    } else if (a == "--duration") {
-      const double d = std::stod(args.next("seconds"));
-      if (!(d > 0)) throw std::invalid_argument("--duration must be > 0");
-      options.duration = topspin::Duration::seconds(d);
-    } else if (a == "--seed") overrides.push_back("settings.seed=" + args.next("seed"));
-    else if (a == "--stats") stats = true;
-    else if (a == "--stats-json") stats_json = args.next("file");
-    else if (a == "--summary") summary_file = args.next("file");
-    else if (a == "--record") record_file = args.next("file");
-    else if (a == "--record-outputs") record_outputs = split_commas(args.next("outputs"));
-    else if (a == "--record-compression") record_compression = args.next("compression");
-    else if (a == "--log-level") log_level = args.next("level");
-    else if (a == "--workers") options.workers = std::stoi(args.next("count"));
-    else throw std::invalid_argument("unknown option '" + a + "'");
+
+  CLI::App app{"Run a graph. Exit codes: 0 finished, 1 stopped (a node's safety stop) or failed, 2 invalid input, "
+               "130 interrupted by SIGINT, 143 by SIGTERM.",
+               "topspin run"};
+  app.allow_extras(true);  // refused by refuse_extras(), which names the closest option
+  app.add_option("graph", file, "the graph file (YAML)")->required();
+  app.add_option("--set", overrides,
+                 "override a graph value (repeatable), e.g. --set nodes.est.type=estimation/Ekf "
+                 "--set nodes.est.params.window=12")
+      ->type_name("KEY=VALUE")
+      ->allow_extra_args(false);
+  app.add_option("--clock", clock, "virtual or realtime (default: settings.clock)")
+      ->check(CLI::IsMember({"virtual", "realtime"}));
+  CLI::Option* duration_option = app.add_option("--duration", duration, "end the run at this run-clock time (default: settings.duration)")
+      ->type_name("SECONDS")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--seed", seed, "the graph seed (settings.seed)")->type_name("N");
+  app.add_flag("--stats", stats, "print per-edge and per-node statistics at the end");
+  app.add_option("--stats-json", stats_json, "write those statistics as JSON")->type_name("FILE");
+  app.add_option("--summary", summary_file,
+                 "write the metrics nodes report, keyed by node name, and run: {status, reason, exit_code}")
+      ->type_name("FILE.json");
+  app.add_option("--record", record_file, "record outputs into an MCAP file")->type_name("FILE.mcap");
+  app.add_option("--record-outputs", record_outputs, "only these outputs (\"node.port\"); default: all")
+      ->type_name("A,B")
+      ->delimiter(',')
+      ->allow_extra_args(false);
+  app.add_option("--record-compression", record_compression, "zstd (default), lz4 or none")->type_name("C");
+  app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off")->type_name("LEVEL");
+  app.add_option("--workers", options.workers, "real-time worker threads (default: all cores, at least 2)")
+      ->type_name("N")
+      ->check(CLI::NonNegativeNumber);
+
+  std::vector<std::string> argv(args.items.begin() + static_cast<long>(args.i), args.items.end());
+  std::reverse(argv.begin(), argv.end());  // CLI11 takes the arguments last first
+  try {
+    app.parse(argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);  // the usage on stdout, exit 0
+  } catch (const CLI::ParseError& e) {
+    std::vector<std::string> extras = app.remaining();
+    refuse_extras(app, extras);
+    throw std::invalid_argument(std::string(e.what()) + " (see `topspin run --help`)");
   }
+  refuse_extras(app, app.remaining());
+  if (!clock.empty()) options.clock = clock == "virtual" ? topspin::ClockMode::kVirtual : topspin::ClockMode::kRealtime;
+  if (duration_option->count() > 0) options.duration = topspin::Duration::seconds(duration);
+  if (!seed.empty()) overrides.push_back("settings.seed=" + seed);
   if (!log_level.empty()) {
     if (spdlog::level::from_str(log_level) == spdlog::level::off && log_level != "off")
       throw std::invalid_argument("unknown log level '" + log_level + "'");
@@ -269,10 +354,14 @@ int cmd_run(Args& args) {
   for (const auto& w : graph.warnings) std::cerr << w.format() << "\n";
   options.plugins = plugins.manifest_entries();
   options.cancel = &g_interrupted;
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  std::signal(SIGINT, on_run_signal);
+  std::signal(SIGTERM, on_run_signal);
 
   topspin::RunResult result = topspin::run_graph(graph, options);
+  const int sig = g_signal.load();
+  const int code = topspin::run_exit_code(result, sig);
+  std::string reason = result.ok ? result.stop_reason : "node '" + result.failed_node + "' failed: " + result.error;
+  if (result.status == topspin::RunStatus::kInterrupted) reason = std::string("interrupted by ") + signal_name(sig);
 
   if (stats) std::cout << result.stats.format_table();
   if (!stats_json.empty()) {
@@ -281,20 +370,29 @@ int cmd_run(Args& args) {
     if (!f) std::cerr << "error: cannot write " << stats_json << "\n";
   }
   if (!summary_file.empty()) {
+    Json summary = result.summary;
+    // Nodes report under their own names; a node named "run" would be overwritten here.
+    if (summary.contains("run")) std::cerr << "warning: the summary's 'run' entry replaces what node 'run' reported\n";
+    summary["run"] = {{"status", topspin::to_string(result.status)}, {"reason", reason}, {"exit_code", code}};
     std::ofstream f(summary_file);
-    f << result.summary.dump(2) << "\n";
+    f << summary.dump(2) << "\n";
     if (!f) {
       std::cerr << "error: cannot write " << summary_file << "\n";
-      return kRunFailure;
+      return code == kOk ? kRunFailure : code;
     }
   }
-  if (!result.ok) {
-    std::cerr << "error: node '" << result.failed_node << "' failed: " << result.error << "\n";
-    return kRunFailure;
+  switch (result.status) {
+    case topspin::RunStatus::kFailed: std::cerr << "error: " << reason << "\n"; break;
+    case topspin::RunStatus::kStopped: std::cerr << "error: run stopped: " << reason << "\n"; break;
+    case topspin::RunStatus::kInterrupted:
+      std::cerr << "run " << reason << " at run clock " << result.stats.end_time_seconds << " s\n";
+      break;
+    case topspin::RunStatus::kFinished:
+      spdlog::info("run finished: {} ({:.3f} s wall, run clock {:.3f} s)", reason, result.stats.wall_seconds,
+                   result.stats.end_time_seconds);
+      break;
   }
-  spdlog::info("run finished: {} ({:.3f} s wall, run clock {:.3f} s)", result.stop_reason, result.stats.wall_seconds,
-               result.stats.end_time_seconds);
-  return kOk;
+  return code;
 }
 
 int cmd_plugin_command(const std::string& name, Args& args) {

@@ -5,6 +5,8 @@
 #include <unistd.h>
 
 #include <array>
+#include <csignal>
+#include <tuple>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -185,6 +187,105 @@ TEST(Cli, ANodeThatThrowsGivesExit1WithItsNameAndText) {
   Result r = run("run " + g + " --log-level off", "TOPSPIN_PLUGIN_PATH=" + kPlugins + "/good_a");
   EXPECT_EQ(r.code, 1);
   EXPECT_THAT(r.err, HasSubstr("node 'f' failed: deliberate failure after 4 messages"));
+}
+
+TEST(Cli, RunHelpIsUsageOnStdout) {
+  for (const char* help : {"--help", "-h"}) {
+    Result r = run(std::string("run ") + help);
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_THAT(r.out, HasSubstr("Usage: topspin run [OPTIONS] graph"));
+    EXPECT_THAT(r.out, HasSubstr("--duration SECONDS"));
+    EXPECT_EQ(r.err, "");
+  }
+  // After a graph too: help is never a file name.
+  EXPECT_EQ(run("run " + kDemo + " --help").code, 0);
+}
+
+TEST(Cli, RunAcceptsOptionEqualsValue) {
+  const std::string summary = ::testing::TempDir() + "/summary_eq_" + std::to_string(::getpid()) + ".json";
+  // The demo's cameras are synchronised every 1/150 s: half its duration is half the groups.
+  Result r = run("run " + kDemo + " --duration=1 --summary=" + summary + " --log-level=warn");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const topspin::Json s = topspin::Json::parse(slurp(summary));
+  EXPECT_EQ(s["run"]["status"], "finished");
+  EXPECT_EQ(s["run"]["reason"], "duration reached");
+  EXPECT_EQ(s["run"]["exit_code"], 0);
+  const int groups = s["sync"]["groups"].get<int>();
+  r = run("run " + kDemo + " --duration 1 --summary " + summary + " --log-level warn");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(topspin::Json::parse(slurp(summary))["sync"]["groups"].get<int>(), groups);
+  EXPECT_LT(groups, 300) << "the demo's own duration gives 300 groups; --duration=1 must end it earlier";
+  EXPECT_GT(groups, 0);
+}
+
+TEST(Cli, RunNamesAnUnknownOptionAndTheClosestKnownOne) {
+  Result r = run("run " + kDemo + " --durration 1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("unknown option '--durration'; did you mean '--duration'?"));
+  r = run("run " + kDemo + " --sumary=x.json");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("unknown option '--sumary'; did you mean '--summary'?"));
+  r = run("run " + kDemo + " --frobnicate-everything");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("unknown option '--frobnicate-everything'"));
+  EXPECT_THAT(r.err, ::testing::Not(HasSubstr("did you mean")));
+  r = run("run " + kDemo + " --duration 0");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--duration"));
+}
+
+namespace {
+
+// Starts `topspin run ARGS` in real time, sends `sig` once the run has installed its handlers
+// (the signal mask in /proc says so: before that the default action would kill it), and returns
+// its exit code.
+int run_and_signal(const std::vector<std::string>& run_args, int sig) {
+  const std::string err = ::testing::TempDir() + "/cli_sig_" + std::to_string(::getpid()) + ".txt";
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::vector<std::string> a{kTopspin, "run"};
+    a.insert(a.end(), run_args.begin(), run_args.end());
+    std::vector<char*> argv;
+    for (auto& s : a) argv.push_back(s.data());
+    argv.push_back(nullptr);
+    if (!std::freopen(err.c_str(), "w", stderr)) _exit(99);
+    execv(kTopspin.c_str(), argv.data());
+    _exit(98);
+  }
+  const unsigned long bit = 1ul << (sig - 1);
+  for (int i = 0; i < 600; ++i) {  // at most a minute, for a loaded machine
+    std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+    std::string line;
+    bool caught = false;
+    while (std::getline(status, line))
+      if (line.rfind("SigCgt:", 0) == 0) caught = (std::stoul(line.substr(7), nullptr, 16) & bit) != 0;
+    if (caught) break;
+    usleep(100000);
+  }
+  usleep(200000);  // a few real-time ticks
+  kill(pid, sig);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1000 - (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+
+}  // namespace
+
+TEST(Cli, AnInterruptedRunExits130OrWith143AndSaysSoInTheSummary) {
+  const std::string summary = ::testing::TempDir() + "/summary_sig_" + std::to_string(::getpid()) + ".json";
+  for (const auto& [sig, code, name] : {std::tuple{SIGINT, 130, "SIGINT"}, std::tuple{SIGTERM, 143, "SIGTERM"}}) {
+    std::filesystem::remove(summary);
+    EXPECT_EQ(run_and_signal({kDemo, "--clock", "realtime", "--duration", "600", "--log-level", "warn", "--summary",
+                              summary},
+                             sig),
+              code)
+        << name;
+    const topspin::Json s = topspin::Json::parse(slurp(summary));
+    EXPECT_EQ(s["run"]["status"], "interrupted") << name;
+    EXPECT_EQ(s["run"]["reason"], std::string("interrupted by ") + name);
+    EXPECT_EQ(s["run"]["exit_code"], code);
+    EXPECT_GT(s["sync"]["groups"].get<int>(), 0) << "the nodes were stopped cleanly and reported";
+  }
 }
 
 TEST(Cli, PluginCommands) {
