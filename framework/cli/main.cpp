@@ -13,6 +13,13 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <mutex>
+#include <thread>
+
+#include <unistd.h>
 
 #include <csignal>
 #include <cstring>
@@ -45,6 +52,7 @@ commands:
                                --set nodes.est.type=estimation/Ekf --set nodes.est.params.window=12
       --clock virtual|realtime --duration SECONDS --seed N
       --stats                  print per-edge and per-node statistics at the end
+      --quiet                  no progress on stderr (every second on a terminal, else every minute)
       --stats-json FILE        write those statistics as JSON
       --summary FILE.json      write the metrics nodes report, keyed by node name, and
                                run: {status, reason, exit_code}
@@ -282,6 +290,70 @@ extern "C" void on_run_signal(int sig) {
   g_interrupted.store(true);
 }
 
+// Progress of a long run on stderr: rewritten in place every second on a terminal, a line a
+// minute otherwise (logs, CI). Counts what the runtime delivers, through RunOptions::on_delivery.
+class ProgressReporter {
+ public:
+  ProgressReporter(topspin::RunOptions& options, std::optional<topspin::Duration> duration)
+      : duration_(duration), terminal_(isatty(STDERR_FILENO) != 0) {
+    auto previous = std::move(options.on_delivery);
+    options.on_delivery = [this, previous](const topspin::EdgeDef& e, const topspin::Packet& p) {
+      messages_.fetch_add(1, std::memory_order_relaxed);
+      if (p.stamp.ns > clock_ns_.load(std::memory_order_relaxed)) clock_ns_.store(p.stamp.ns, std::memory_order_relaxed);
+      if (previous) previous(e, p);
+    };
+    thread_ = std::thread([this] { loop(); });
+  }
+  ~ProgressReporter() {
+    {
+      std::lock_guard lock(mutex_);
+      done_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+  }
+
+ private:
+  void loop() {
+    using Clock = std::chrono::steady_clock;
+    const auto interval = terminal_ ? std::chrono::seconds(1) : std::chrono::seconds(60);
+    const auto t0 = Clock::now();
+    auto last_t = t0;
+    std::uint64_t last_messages = 0;
+    bool shown = false;
+    std::unique_lock lock(mutex_);
+    while (!wake_.wait_for(lock, interval, [this] { return done_; })) {
+      const auto now = Clock::now();
+      const double wall = std::chrono::duration<double>(now - t0).count();
+      const double clock = static_cast<double>(clock_ns_.load(std::memory_order_relaxed)) * 1e-9;
+      const std::uint64_t messages = messages_.load(std::memory_order_relaxed);
+      const double rate =
+          static_cast<double>(messages - last_messages) / std::chrono::duration<double>(now - last_t).count();
+      last_t = now;
+      last_messages = messages;
+      char total[48] = "";
+      if (duration_) std::snprintf(total, sizeof total, " / %.1f", duration_->to_seconds());
+      char line[160];
+      std::snprintf(line, sizeof line, "run clock %.1f%s s, %.2fx real time, %.0f messages/s", clock, total,
+                    wall > 0 ? clock / wall : 0.0, rate);
+      if (terminal_) std::fprintf(stderr, "\r%s\033[K", line);
+      else std::fprintf(stderr, "%s\n", line);
+      std::fflush(stderr);
+      shown = true;
+    }
+    if (terminal_ && shown) std::fprintf(stderr, "\r\033[K");
+  }
+
+  std::optional<topspin::Duration> duration_;
+  bool terminal_;
+  std::atomic<std::uint64_t> messages_{0};
+  std::atomic<std::int64_t> clock_ns_{0};
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool done_ = false;
+  std::thread thread_;
+};
+
 const char* signal_name(int sig) { return sig == SIGTERM ? "SIGTERM" : sig == SIGINT ? "SIGINT" : "a signal"; }
 
 int cmd_run(Args& args) {
@@ -289,7 +361,7 @@ int cmd_run(Args& args) {
   std::vector<std::string> overrides, record_outputs;
   std::string summary_file, stats_json, record_file, record_compression, log_level, clock, seed;
   double duration = 0;
-  bool stats = false;
+  bool stats = false, quiet = false;
   topspin::RunOptions options;
 
   CLI::App app{"Run a graph. Exit codes: 0 finished, 1 stopped (a node's safety stop) or failed, 2 invalid input, "
@@ -308,6 +380,7 @@ int cmd_run(Args& args) {
       ->type_name("SECONDS")
       ->check(CLI::PositiveNumber);
   app.add_option("--seed", seed, "the graph seed (settings.seed)")->type_name("N");
+  app.add_flag("--quiet,-q", quiet, "no progress line on stderr (shown every second on a terminal, every minute otherwise)");
   app.add_flag("--stats", stats, "print per-edge and per-node statistics at the end");
   app.add_option("--stats-json", stats_json, "write those statistics as JSON")->type_name("FILE");
   app.add_option("--summary", summary_file,
@@ -357,7 +430,12 @@ int cmd_run(Args& args) {
   std::signal(SIGINT, on_run_signal);
   std::signal(SIGTERM, on_run_signal);
 
-  topspin::RunResult result = topspin::run_graph(graph, options);
+  topspin::RunResult result;
+  {
+    std::optional<ProgressReporter> progress;
+    if (!quiet) progress.emplace(options, options.duration ? options.duration : graph.settings.duration);
+    result = topspin::run_graph(graph, options);
+  }
   const int sig = g_signal.load();
   const int code = topspin::run_exit_code(result, sig);
   std::string reason = result.ok ? result.stop_reason : "node '" + result.failed_node + "' failed: " + result.error;

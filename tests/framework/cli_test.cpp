@@ -288,6 +288,26 @@ TEST(Cli, AnInterruptedRunExits130OrWith143AndSaysSoInTheSummary) {
   }
 }
 
+// On a terminal (script(1) gives the run one) a long run shows its clock, its speed against real
+// time and its message rate on stderr, rewritten in place; --quiet turns it off.
+TEST(Cli, RunShowsProgressOnATerminalUnlessQuiet) {
+  const std::string out = ::testing::TempDir() + "/cli_tty_" + std::to_string(::getpid()) + ".txt";
+  const std::string run_cmd = kTopspin + " run " + kDemo + " --clock realtime --duration 2.5 --log-level warn";
+  ASSERT_EQ(std::system(("script -qec '" + run_cmd + "' /dev/null >" + out).c_str()), 0);
+  std::string text = slurp(out);
+  EXPECT_THAT(text, ::testing::ContainsRegex("\rrun clock [0-9.]+ / 2\\.5 s, [0-9.]+x real time, [0-9]+ messages/s"));
+  const std::string clear = "\r\033[K";
+  EXPECT_TRUE(text.size() >= clear.size() && text.compare(text.size() - clear.size(), clear.size(), clear) == 0)
+      << "the line is cleared at the end";
+  ASSERT_EQ(std::system(("script -qec '" + run_cmd + " --quiet' /dev/null >" + out).c_str()), 0);
+  text = slurp(out);
+  EXPECT_THAT(text, ::testing::Not(HasSubstr("run clock")));
+  // Not a terminal: nothing for a run shorter than a minute (the capture files of run()).
+  Result r = run("run " + kDemo + " --clock realtime --duration 1.5 --log-level warn");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.err, ::testing::Not(HasSubstr("run clock")));
+}
+
 TEST(Cli, PluginCommands) {
   Result r = run("good-hello world", "TOPSPIN_PLUGIN_PATH=" + kPlugins + "/good_a");
   EXPECT_EQ(r.code, 0);
