@@ -26,7 +26,6 @@
 #include <fstream>
 #include <iostream>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -149,96 +148,6 @@ void print_type_text(const topspin::NodeSpec& spec, const std::string& plugin, s
   }
 }
 
-int cmd_plugins(Args& args) {
-  bool json = false;
-  while (!args.done()) {
-    const std::string a = args.next("option");
-    if (a == "--json") json = true;
-    else throw std::invalid_argument("unknown option '" + a + "'");
-  }
-  topspin::PluginSet plugins;
-  bool refused = false;
-  load_plugins(plugins, {}, &refused);
-  if (json) {
-    Json j = Json::array();
-    for (const auto& p : plugins.plugins()) {
-      Json types = Json::array();
-      for (const auto& t : p.node_types) types.push_back(plugins.find(t)->spec().to_json());
-      j.push_back({{"name", p.name}, {"version", p.version}, {"file", p.file}, {"node_types", types},
-                   {"commands", p.commands}});
-    }
-    std::cout << j.dump(2) << "\n";
-  } else {
-    for (const auto& p : plugins.plugins()) {
-      std::cout << "plugin " << p.name << " " << p.version << "  (" << p.file << ")\n";
-      for (const auto& c : p.commands) std::cout << "  command: topspin " << c << "\n";
-      for (const auto& t : p.node_types) {
-        std::cout << "\n";
-        print_type_text(plugins.find(t)->spec(), "", std::cout);
-      }
-      std::cout << "\n";
-    }
-  }
-  return refused ? kInvalidInput : kOk;
-}
-
-int cmd_describe(Args& args) {
-  const std::string type = args.next("node type");
-  bool json = false;
-  while (!args.done()) {
-    const std::string a = args.next("option");
-    if (a == "--json") json = true;
-    else throw std::invalid_argument("unknown option '" + a + "'");
-  }
-  topspin::PluginSet plugins;
-  load_plugins(plugins, {});
-  const topspin::NodeFactory* f = plugins.find(type);
-  if (!f) {
-    std::cerr << "error: unknown node type '" << type << "'; `topspin plugins` lists them\n";
-    return kInvalidInput;
-  }
-  if (json) {
-    Json j = f->spec().to_json();
-    j["plugin"] = plugins.plugin_of(type);
-    std::cout << j.dump(2) << "\n";
-  } else {
-    print_type_text(f->spec(), plugins.plugin_of(type), std::cout);
-  }
-  return kOk;
-}
-
-std::vector<std::string> split_commas(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
-int cmd_validate_or_graph(Args& args, bool render) {
-  const std::string file = args.next("graph file");
-  std::vector<std::string> overrides;
-  std::string format;
-  while (!args.done()) {
-    const std::string a = args.next("option");
-    if (a == "--set") overrides.push_back(args.next("KEY=VALUE after --set"));
-    else if (render && a == "--format") format = args.next("format");
-    else throw std::invalid_argument("unknown option '" + a + "'");
-  }
-  if (render && format != "dot" && format != "mermaid")
-    throw std::invalid_argument("--format must be dot or mermaid");
-  topspin::PluginSet plugins;
-  topspin::ResolvedGraph graph = load_graph(file, overrides, plugins);
-  for (const auto& w : graph.warnings) std::cerr << w.format() << "\n";
-  if (render) {
-    std::cout << (format == "dot" ? topspin::graph_to_dot(graph) : topspin::graph_to_mermaid(graph));
-  } else {
-    std::cout << file << ": ok (" << graph.nodes.size() << " nodes, " << graph.edges.size() << " edges)\n";
-  }
-  return kOk;
-}
-
 // Edit distance, for naming the option a mistyped one was meant to be.
 std::size_t edit_distance(const std::string& a, const std::string& b) {
   std::vector<std::size_t> row(b.size() + 1);
@@ -281,6 +190,101 @@ void refuse_extras(const CLI::App& app, const std::vector<std::string>& extras) 
   // Only a near miss is a suggestion; past a third of the word it is another word.
   if (!best.empty() && best_distance <= std::max<std::size_t>(2, arg.size() / 3)) text += "; did you mean '" + best + "'?";
   throw std::invalid_argument(text + " (see `" + app.get_name() + " --help`)");
+}
+
+// Parses what is left of `args` with `app`. Returns an exit code when the command is done (its
+// help printed on stdout: 0), nothing when it goes on; throws invalid_argument on bad arguments.
+std::optional<int> parse_command(CLI::App& app, const Args& args) {
+  app.allow_extras(true);  // refused by refuse_extras(), which names the closest option
+  std::vector<std::string> argv(args.items.begin() + static_cast<long>(args.i), args.items.end());
+  std::reverse(argv.begin(), argv.end());  // CLI11 takes the arguments last first
+  try {
+    app.parse(argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    refuse_extras(app, app.remaining());
+    throw std::invalid_argument(std::string(e.what()) + " (see `" + app.get_name() + " --help`)");
+  }
+  refuse_extras(app, app.remaining());
+  return std::nullopt;
+}
+
+int cmd_plugins(Args& args) {
+  bool json = false;
+  CLI::App app{"List the plugins found and every node type with its ports and parameters.", "topspin plugins"};
+  app.add_flag("--json", json, "as JSON, for tools");
+  if (auto done = parse_command(app, args)) return *done;
+  topspin::PluginSet plugins;
+  bool refused = false;
+  load_plugins(plugins, {}, &refused);
+  if (json) {
+    Json j = Json::array();
+    for (const auto& p : plugins.plugins()) {
+      Json types = Json::array();
+      for (const auto& t : p.node_types) types.push_back(plugins.find(t)->spec().to_json());
+      j.push_back({{"name", p.name}, {"version", p.version}, {"file", p.file}, {"node_types", types},
+                   {"commands", p.commands}});
+    }
+    std::cout << j.dump(2) << "\n";
+  } else {
+    for (const auto& p : plugins.plugins()) {
+      std::cout << "plugin " << p.name << " " << p.version << "  (" << p.file << ")\n";
+      for (const auto& c : p.commands) std::cout << "  command: topspin " << c << "\n";
+      for (const auto& t : p.node_types) {
+        std::cout << "\n";
+        print_type_text(plugins.find(t)->spec(), "", std::cout);
+      }
+      std::cout << "\n";
+    }
+  }
+  return refused ? kInvalidInput : kOk;
+}
+
+int cmd_describe(Args& args) {
+  std::string type;
+  bool json = false;
+  CLI::App app{"Describe one node type: its ports and parameters.", "topspin describe"};
+  app.add_option("type", type, "the node type, e.g. core/Synchronizer")->required();
+  app.add_flag("--json", json, "as JSON, for tools");
+  if (auto done = parse_command(app, args)) return *done;
+  topspin::PluginSet plugins;
+  load_plugins(plugins, {});
+  const topspin::NodeFactory* f = plugins.find(type);
+  if (!f) {
+    std::cerr << "error: unknown node type '" << type << "'; `topspin plugins` lists them\n";
+    return kInvalidInput;
+  }
+  if (json) {
+    Json j = f->spec().to_json();
+    j["plugin"] = plugins.plugin_of(type);
+    std::cout << j.dump(2) << "\n";
+  } else {
+    print_type_text(f->spec(), plugins.plugin_of(type), std::cout);
+  }
+  return kOk;
+}
+
+int cmd_validate_or_graph(Args& args, bool render) {
+  std::string file;
+  std::vector<std::string> overrides;
+  std::string format;
+  CLI::App app{render ? "Draw a graph as Graphviz dot or Mermaid text on stdout."
+                      : "Check a graph without running it: every problem with its file:line:column, exit 2 if any.",
+               render ? "topspin graph" : "topspin validate"};
+  app.add_option("graph", file, "the graph file (YAML)")->required();
+  app.add_option("--set", overrides, "override a graph value (repeatable)")->type_name("KEY=VALUE")->allow_extra_args(false);
+  if (render) app.add_option("--format", format, "dot or mermaid")->required()->check(CLI::IsMember({"dot", "mermaid"}));
+  if (auto done = parse_command(app, args)) return *done;
+  topspin::PluginSet plugins;
+  topspin::ResolvedGraph graph = load_graph(file, overrides, plugins);
+  for (const auto& w : graph.warnings) std::cerr << w.format() << "\n";
+  if (render) {
+    std::cout << (format == "dot" ? topspin::graph_to_dot(graph) : topspin::graph_to_mermaid(graph));
+  } else {
+    std::cout << file << ": ok (" << graph.nodes.size() << " nodes, " << graph.edges.size() << " edges)\n";
+  }
+  return kOk;
 }
 
 std::atomic<int> g_signal{0};
@@ -367,7 +371,6 @@ int cmd_run(Args& args) {
   CLI::App app{"Run a graph. Exit codes: 0 finished, 1 stopped (a node's safety stop) or failed, 2 invalid input, "
                "130 interrupted by SIGINT, 143 by SIGTERM.",
                "topspin run"};
-  app.allow_extras(true);  // refused by refuse_extras(), which names the closest option
   app.add_option("graph", file, "the graph file (YAML)")->required();
   app.add_option("--set", overrides,
                  "override a graph value (repeatable), e.g. --set nodes.est.type=estimation/Ekf "
@@ -397,18 +400,7 @@ int cmd_run(Args& args) {
       ->type_name("N")
       ->check(CLI::NonNegativeNumber);
 
-  std::vector<std::string> argv(args.items.begin() + static_cast<long>(args.i), args.items.end());
-  std::reverse(argv.begin(), argv.end());  // CLI11 takes the arguments last first
-  try {
-    app.parse(argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);  // the usage on stdout, exit 0
-  } catch (const CLI::ParseError& e) {
-    std::vector<std::string> extras = app.remaining();
-    refuse_extras(app, extras);
-    throw std::invalid_argument(std::string(e.what()) + " (see `topspin run --help`)");
-  }
-  refuse_extras(app, app.remaining());
+  if (auto done = parse_command(app, args)) return *done;
   if (!clock.empty()) options.clock = clock == "virtual" ? topspin::ClockMode::kVirtual : topspin::ClockMode::kRealtime;
   if (duration_option->count() > 0) options.duration = topspin::Duration::seconds(duration);
   if (!seed.empty()) overrides.push_back("settings.seed=" + seed);

@@ -234,6 +234,26 @@ TEST(Cli, RunNamesAnUnknownOptionAndTheClosestKnownOne) {
   EXPECT_THAT(r.err, HasSubstr("--duration"));
 }
 
+TEST(Cli, EveryFrameworkCommandHasHelpAndNamesTheClosestOption) {
+  for (const char* cmd : {"validate", "graph", "plugins", "describe"}) {
+    Result r = run(std::string(cmd) + " --help");
+    EXPECT_EQ(r.code, 0) << cmd << ": " << r.err;
+    EXPECT_THAT(r.out, HasSubstr(std::string("Usage: topspin ") + cmd)) << cmd;
+  }
+  Result r = run("describe core/Synchronizer --jsn");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("unknown option '--jsn'; did you mean '--json'?"));
+  r = run("graph " + kDemo + " --format=mermaid");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("flowchart"));
+  r = run("graph " + kDemo + " --format svg");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--format"));
+  r = run("validate " + kDemo + " --sett settings.seed=3");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("did you mean '--set'?"));
+}
+
 namespace {
 
 // Starts `topspin run ARGS` in real time, sends `sig` once the run has installed its handlers
