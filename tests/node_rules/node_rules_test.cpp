@@ -248,6 +248,32 @@ TEST(NodeRulesRobot, RangesBetweenTwoParameters) {
               "parameter 'start_joints' needs 6 values (or none)");
 }
 
+// The ready pose is solved by inverse kinematics and the planner core checks its options (the
+// ready pose against the limits, margins and the collision model) while the graph is validated.
+TEST(NodeRulesRobot, MotionPlannerReadyPoseAndOptions) {
+  expect_rule("robot/MotionPlanner", "ready_position: [2.5, 0.0, 0.25]", "ready_position: [0.05, 0.05, 0.25]",
+              "parameters 'ready_position'/'ready_rpy_deg': the ready pose is ");
+  expect_rule("robot/MotionPlanner", "collision_margin: 0.2", "collision_margin: 0.1",
+              "parameters 'ready_position', 'ready_rpy_deg', 'position_margin_deg', 'correction_window_deg', "
+              "'window_margin_deg', 'collision_margin', 'floor_z', 'cycle', the limit fractions and the robot model: "
+              "MotionPlannerOptions: ready pose in collision: racket_rim_5 within 0.1580 m of table (margin 0.200 m)");
+}
+
+TEST(NodeRulesRobot, KukaEkiStrategyAndReadyPose) {
+  expect_rule("robot/KukaEki", "first_guess_lead: 0.1, stroke_lead: 0.2", "first_guess_lead: 0.3, stroke_lead: 0.2",
+              "parameters 'first_guess_lead', 'stroke_lead', 'max_corrections', 'min_correction', 'preparation_time', "
+              "'before_time', 'after_time', 'min_offset': ApproxPtpOptions: first_guess_lead_s must exceed stroke_lead_s");
+  expect_rule("robot/KukaEki", "ready_position: [2.5, 0.0, 0.25]", "ready_position: [0.05, 0.05, 0.25]",
+              "parameter 'ready_position': the ready pose is ");
+}
+
+TEST(NodeRulesRobot, KukaRsiProtocolOptions) {
+  expect_rule("robot/KukaRsi", "sen_type: \"\"", "sen_type: ImFree",
+              "parameters 'sen_type', 'correction', 'precision': RsiProtocolOptions: sen_type must have 1..64 characters");
+  expect_rule("robot/KukaRsi", "ethernet_config: /nonexistent/TopspinRsiEthernet.xml", "ethernet_config: \"\"",
+              "parameter 'ethernet_config': cannot open '/nonexistent/TopspinRsiEthernet.xml'");
+}
+
 // ---- vision -------------------------------------------------------------------------------------
 
 TEST(NodeRulesVision, DetectorRankRangesAndLogoOptions) {

@@ -72,6 +72,33 @@ std::uint16_t free_port(bool tcp) {
   return ntohs(a.sin_port);
 }
 
+// The stroke strategy's options and the ready pose's joints for these parameters: the spec's rules
+// and configure() both build them here, so validation refuses exactly what configure would.
+ApproxPtpOptions strategy_options(const Params& p) {
+  ApproxPtpOptions a;
+  a.first_guess_lead_s = p.real("first_guess_lead");
+  a.stroke_lead_s = p.real("stroke_lead");
+  a.max_corrections = static_cast<int>(p.integer("max_corrections"));
+  a.min_correction_m = p.real("min_correction");
+  a.heuristic = p.text("heuristic") == "preparation_hit" ? VelocityHeuristic::kPreparationAndHit : VelocityHeuristic::kBeforeAndAfter;
+  a.preparation_time_s = p.real("preparation_time");
+  a.before_time_s = p.real("before_time");
+  a.after_time_s = p.real("after_time");
+  a.min_offset_m = p.real("min_offset");
+  return a;
+}
+
+domain::JointVector ready_joints(const Params& p, const domain::RobotModel& model) {
+  const domain::JointVector q = default_motion_planner_options(model).ready_q;
+  const Eigen::Vector3d rp = vector3(p.reals("ready_position"));
+  if ((rp - Eigen::Vector3d(0.05, 0, 0.25)).norm() <= 1e-12) return q;
+  Eigen::Isometry3d ready = Eigen::Isometry3d::Identity();
+  ready.translation() = rp;
+  const domain::IkSolution ik = model.inverse_nearest(ready, q);
+  if (!ik.ok) throw std::invalid_argument("parameter 'ready_position': the ready pose is " + ik.message);
+  return ik.q;
+}
+
 class KukaEkiNode final : public Node {
  public:
   static NodeSpec spec() {
@@ -115,6 +142,17 @@ class KukaEkiNode final : public Node {
     domain_params::add_robot_model_params(s);
     domain_params::add_table_params(s, /*surface_z_supported=*/false);  // the collision model's table and net
     s.doc("See plugins/robot/kuka/include/topspin/kuka/eki_stroke.h, plugins/robot/krl/README.md and docs/robot.md.");
+    s.rule([](const Params& p) {
+      try {
+        strategy_options(p).validate();
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(
+            "parameters 'first_guess_lead', 'stroke_lead', 'max_corrections', 'min_correction', 'preparation_time', "
+            "'before_time', 'after_time', 'min_offset': " +
+            std::string(e.what()));
+      }
+    });
+    s.rule([](const Params& p) { (void)ready_joints(p, domain_params::robot_model_from_params(p)); });
     return s;
   }
 
@@ -125,36 +163,13 @@ class KukaEkiNode final : public Node {
     cycle_ = p.real("cycle");
     state_period_ = p.real("state_period");
     virtual_wait_ = p.real("virtual_wait");
-    ApproxPtpOptions a;
-    a.first_guess_lead_s = p.real("first_guess_lead");
-    a.stroke_lead_s = p.real("stroke_lead");
-    a.max_corrections = static_cast<int>(p.integer("max_corrections"));
-    a.min_correction_m = p.real("min_correction");
-    a.heuristic = p.text("heuristic") == "preparation_hit" ? VelocityHeuristic::kPreparationAndHit : VelocityHeuristic::kBeforeAndAfter;
-    a.preparation_time_s = p.real("preparation_time");
-    a.before_time_s = p.real("before_time");
-    a.after_time_s = p.real("after_time");
-    a.min_offset_m = p.real("min_offset");
-    try {
-      strategy_ = std::make_unique<ApproxPtpStrategy>(a);
-    } catch (const std::exception& e) {
-      throw std::invalid_argument(std::string("strategy: ") + e.what());
-    }
+    strategy_ = std::make_unique<ApproxPtpStrategy>(strategy_options(p));  // checked by validation (spec rule)
     block_speed_ = p.real("block_speed");
     return_delay_ = p.real("return_delay");
     home_on_connect_ = p.boolean("home_on_connect");
     velocity_percent_ = p.real("velocity_percent");
     acceleration_percent_ = p.real("acceleration_percent");
-    MotionPlannerOptions po = default_motion_planner_options(*model_);
-    ready_q_ = po.ready_q;
-    const Eigen::Vector3d rp = vector3(p.reals("ready_position"));
-    if ((rp - Eigen::Vector3d(0.05, 0, 0.25)).norm() > 1e-12) {
-      Eigen::Isometry3d ready = Eigen::Isometry3d::Identity();
-      ready.translation() = rp;
-      const domain::IkSolution ik = model_->inverse_nearest(ready, ready_q_);
-      if (!ik.ok) throw std::invalid_argument("parameter 'ready_position': " + ik.message);
-      ready_q_ = ik.q;
-    }
+    ready_q_ = ready_joints(p, *model_);  // checked by validation (spec rule)
     EkiClientOptions o;
     o.transport = p.text("transport") == "udp" ? EkiTransport::kUdp : EkiTransport::kTcp;
     o.robot_address = p.text("robot_address");

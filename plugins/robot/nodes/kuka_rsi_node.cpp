@@ -72,6 +72,33 @@ constexpr Output<Event> kEvents{"events", "Refusals, holds, late replies and oth
 using kuka::CorrectionMode;
 using kuka::CorrectionSpace;
 
+// The wire protocol's options for these parameters (with the controller's Ethernet config file
+// where one is named): the spec's rule and configure() both build them here, so validation
+// refuses exactly what the client would.
+kuka::RsiProtocolOptions protocol_options(const Params& p) {
+  kuka::RsiProtocolOptions o;
+  o.sen_type = p.text("sen_type");
+  o.correction_tag = p.text("correction");
+  o.correction_space = o.correction_tag == "RKorr" ? CorrectionSpace::kCartesian : CorrectionSpace::kAxis;
+  o.correction_mode = p.text("correction_mode") == "relative" ? CorrectionMode::kRelative : CorrectionMode::kAbsolute;
+  o.precision = static_cast<int>(p.integer("precision"));
+  if (!p.text("ethernet_config").empty()) {
+    const std::string file = p.text("ethernet_config");
+    std::string text;
+    try {
+      text = kuka::read_text_file(file);
+    } catch (const std::runtime_error& e) {
+      throw std::invalid_argument("parameter 'ethernet_config': " + std::string(e.what()));
+    }
+    kuka::RsiEthernetConfig cfg;
+    const kuka::RsiConfigResult r = kuka::parse_rsi_ethernet_config(text, cfg);
+    if (!r.ok) throw std::invalid_argument("parameter 'ethernet_config' (" + file + "): " + r.message);
+    const kuka::RsiConfigResult q = kuka::protocol_options_from(cfg, o.correction_mode, o);
+    if (!q.ok) throw std::invalid_argument("parameter 'ethernet_config' (" + file + "): " + q.message);
+  }
+  return o;
+}
+
 class KukaRsiNode final : public Node {
  public:
   static NodeSpec spec() {
@@ -133,6 +160,16 @@ class KukaRsiNode final : public Node {
     domain_params::add_robot_model_params(s);
     domain_params::add_table_params(s, /*surface_z_supported=*/false);  // the collision model's table and net
     s.doc("See plugins/robot/kuka/include/topspin/kuka/rsi_client.h and docs/robot.md.");
+    s.rule([](const Params& p) {
+      const kuka::RsiProtocolOptions o = protocol_options(p);
+      try {
+        o.validate();
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument("parameters 'sen_type', 'correction', 'precision'" +
+                                    std::string(p.text("ethernet_config").empty() ? "" : " (from 'ethernet_config')") + ": " +
+                                    e.what());
+      }
+    });
     return s;
   }
 
@@ -148,19 +185,7 @@ class KukaRsiNode final : public Node {
     o.listen_port = static_cast<std::uint16_t>(p.integer("listen_port"));
     o.controller_address = p.text("controller_address");
     o.controller_port = static_cast<std::uint16_t>(p.integer("controller_port"));
-    o.protocol.sen_type = p.text("sen_type");
-    o.protocol.correction_tag = p.text("correction");
-    o.protocol.correction_space = o.protocol.correction_tag == "RKorr" ? CorrectionSpace::kCartesian : CorrectionSpace::kAxis;
-    o.protocol.correction_mode = p.text("correction_mode") == "relative" ? CorrectionMode::kRelative : CorrectionMode::kAbsolute;
-    o.protocol.precision = static_cast<int>(p.integer("precision"));
-    if (!p.text("ethernet_config").empty()) {
-      const std::string file = p.text("ethernet_config");
-      kuka::RsiEthernetConfig cfg;
-      const kuka::RsiConfigResult r = kuka::parse_rsi_ethernet_config(kuka::read_text_file(file), cfg);
-      if (!r.ok) throw std::invalid_argument("parameter 'ethernet_config' (" + file + "): " + r.message);
-      const kuka::RsiConfigResult q = kuka::protocol_options_from(cfg, o.protocol.correction_mode, o.protocol);
-      if (!q.ok) throw std::invalid_argument("parameter 'ethernet_config' (" + file + "): " + q.message);
-    }
+    o.protocol = protocol_options(p);  // checked by validation (spec rule)
     o.ipoc_increment = static_cast<std::uint64_t>(p.integer("ipoc_increment"));
     increment_ = o.ipoc_increment;
     period_ = kuka::ControllerPeriodEstimator(cycle_, increment_);

@@ -56,6 +56,52 @@ constexpr Output<msg::JointSetpoint> kSetpoints{"setpoints", "Joint setpoint per
 constexpr Output<msg::RacketPose> kRacket{"racket", "Commanded racket pose (forward kinematics of each setpoint)."};
 constexpr Output<Event> kEvents{"events", "Accepted, refused and late targets, strokes, holds, stops."};
 
+// The core's options for these parameters, the ready pose solved by inverse kinematics. The spec's
+// rule and configure() both build them here, so validation refuses exactly what configure would.
+MotionPlannerOptions planner_options(const Params& p, const domain::RobotModel& model) {
+  MotionPlannerOptions o = default_motion_planner_options(model);
+  o.cycle_time = p.real("cycle");
+  o.space = p.text("space") == "cartesian" ? GenerationSpace::kCartesian : GenerationSpace::kJoint;
+  o.velocity_fraction = p.real("velocity_fraction");
+  o.acceleration_fraction =
+      p.real("acceleration_fraction") * (o.space == GenerationSpace::kCartesian ? p.real("cartesian_acceleration_margin") : 1.0);
+  o.jerk_fraction = p.real("jerk_fraction");
+  // Late targets are refused by the core and, when wanted, submitted again for their fastest
+  // arrival (on_target): so an update cannot replace a running stroke by a much later one.
+  o.track_late_targets = false;
+  o.aim_nearest_on_time = p.boolean("aim_nearest_on_time");
+  o.nearest_after_lateness = p.real("max_lateness");
+  o.check_collisions = p.boolean("check_collisions");
+  o.position_margin = p.real("position_margin_deg") * M_PI / 180.0;
+  o.window_margin = p.real("window_margin_deg") * M_PI / 180.0;
+  if (p.real("correction_window_deg") > 0) {
+    o.correction_window = domain::JointVector::Constant(p.real("correction_window_deg") * M_PI / 180.0);
+  }
+  o.collision.margin = p.real("collision_margin");
+  o.collision.floor_z = p.real("floor_z");
+  o.cartesian.linear_velocity = p.real("cartesian_velocity");
+  o.cartesian.linear_acceleration = p.real("cartesian_acceleration");
+  o.cartesian.linear_jerk = p.real("cartesian_jerk");
+  o.cartesian.angular_velocity = p.real("angular_velocity");
+  o.cartesian.angular_acceleration = p.real("angular_acceleration");
+  o.cartesian.angular_jerk = p.real("angular_jerk");
+  const Eigen::Vector3d ready_p = vector3(p.reals("ready_position"));
+  const Eigen::Vector3d rpy = vector3(p.reals("ready_rpy_deg")) * (M_PI / 180.0);
+  if ((ready_p - Eigen::Vector3d(0.05, 0, 0.25)).norm() > 1e-12 || rpy.norm() > 0) {
+    Eigen::Isometry3d ready = Eigen::Isometry3d::Identity();
+    ready.linear() = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+                      Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+                         .toRotationMatrix();
+    ready.translation() = ready_p;
+    domain::JointVector seed;
+    seed << 0, -M_PI / 2, M_PI / 2, 0, 0, 0;
+    const domain::IkSolution ik = model.inverse_nearest(ready, seed);
+    if (!ik.ok) throw std::invalid_argument("parameters 'ready_position'/'ready_rpy_deg': the ready pose is " + ik.message);
+    o.ready_q = ik.q;
+  }
+  return o;
+}
+
 class MotionPlannerNode final : public Node {
  public:
   static NodeSpec spec() {
@@ -155,60 +201,31 @@ class MotionPlannerNode final : public Node {
       const std::size_t n = p.reals("start_joints").size();
       if (n != 0 && n != 6) throw std::invalid_argument("parameter 'start_joints' needs 6 values (or none)");
     });
+    // What the core refuses of its options (the ready pose against the limits, the margins and
+    // the collision model), with the parameters they come from.
+    s.rule([](const Params& p) {
+      const domain::RobotModel model = domain_params::robot_model_from_params(p);
+      const MotionPlannerOptions o = planner_options(p, model);
+      try {
+        (void)MotionPlanner(model, o);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(
+            "parameters 'ready_position', 'ready_rpy_deg', 'position_margin_deg', 'correction_window_deg', "
+            "'window_margin_deg', 'collision_margin', 'floor_z', 'cycle', the limit fractions and the robot model: " +
+            std::string(e.what()));
+      }
+    });
     return s;
   }
 
   void configure(NodeContext& ctx) override {
     const Params& p = ctx.params();
     model_ = std::make_unique<domain::RobotModel>(domain_params::robot_model_from_params(p));
-    MotionPlannerOptions o = default_motion_planner_options(*model_);
-    o.cycle_time = p.real("cycle");
-    o.space = p.text("space") == "cartesian" ? GenerationSpace::kCartesian : GenerationSpace::kJoint;
-    o.velocity_fraction = p.real("velocity_fraction");
-    o.acceleration_fraction =
-        p.real("acceleration_fraction") * (o.space == GenerationSpace::kCartesian ? p.real("cartesian_acceleration_margin") : 1.0);
-    o.jerk_fraction = p.real("jerk_fraction");
-    // Late targets are refused by the core and, when wanted, submitted again for their fastest
-    // arrival (on_target): so an update cannot replace a running stroke by a much later one.
-    o.track_late_targets = false;
+    const MotionPlannerOptions o = planner_options(p, *model_);  // checked by validation (spec rule)
+    planner_ = std::make_unique<MotionPlanner>(*model_, o);
     track_late_ = p.boolean("track_late_targets");
     max_lateness_ = p.real("max_lateness");
-    o.aim_nearest_on_time = p.boolean("aim_nearest_on_time");
     later_shifts_ = p.reals("later_hit_shifts");
-    o.nearest_after_lateness = max_lateness_;
-    o.check_collisions = p.boolean("check_collisions");
-    o.position_margin = p.real("position_margin_deg") * M_PI / 180.0;
-    o.window_margin = p.real("window_margin_deg") * M_PI / 180.0;
-    if (p.real("correction_window_deg") > 0) {
-      o.correction_window = domain::JointVector::Constant(p.real("correction_window_deg") * M_PI / 180.0);
-    }
-    o.collision.margin = p.real("collision_margin");
-    o.collision.floor_z = p.real("floor_z");
-    o.cartesian.linear_velocity = p.real("cartesian_velocity");
-    o.cartesian.linear_acceleration = p.real("cartesian_acceleration");
-    o.cartesian.linear_jerk = p.real("cartesian_jerk");
-    o.cartesian.angular_velocity = p.real("angular_velocity");
-    o.cartesian.angular_acceleration = p.real("angular_acceleration");
-    o.cartesian.angular_jerk = p.real("angular_jerk");
-    const Eigen::Vector3d ready_p = vector3(p.reals("ready_position"));
-    const Eigen::Vector3d rpy = vector3(p.reals("ready_rpy_deg")) * (M_PI / 180.0);
-    if ((ready_p - Eigen::Vector3d(0.05, 0, 0.25)).norm() > 1e-12 || rpy.norm() > 0) {
-      Eigen::Isometry3d ready = Eigen::Isometry3d::Identity();
-      ready.linear() = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
-                        Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
-                           .toRotationMatrix();
-      ready.translation() = ready_p;
-      domain::JointVector seed;
-      seed << 0, -M_PI / 2, M_PI / 2, 0, 0, 0;
-      const domain::IkSolution ik = model_->inverse_nearest(ready, seed);
-      if (!ik.ok) throw std::invalid_argument("parameter 'ready_position'/'ready_rpy_deg': the ready pose is " + ik.message);
-      o.ready_q = ik.q;
-    }
-    try {
-      planner_ = std::make_unique<MotionPlanner>(*model_, o);
-    } catch (const std::exception& e) {
-      throw std::invalid_argument(std::string("robot/MotionPlanner options: ") + e.what());
-    }
     cycle_ = o.cycle_time;
     lookahead_ = p.real("lookahead");
     latency_ = p.real("latency_compensation");
