@@ -61,7 +61,7 @@ TEST(SimGraphs, BallMachineGraphObservationsHaveTheConfiguredRateNoiseAndLosses)
   for (std::size_t i = 0; i < obs.size(); ++i) {
     const double k = truth[i]->stamp.to_seconds() * 150.0;
     EXPECT_NEAR(k, std::round(k), 1e-6);  // on the 150 Hz exposure grid
-    if (truth[i]->as<msg::BallState>().note == "outlier") {
+    if (truth[i]->as<msg::BallState>().outlier) {
       ++outliers;
       continue;
     }

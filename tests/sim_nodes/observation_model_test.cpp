@@ -58,7 +58,7 @@ TEST(ObservationModel, RateNoiseJitterAndLatencyMatchTheirParameters) {
     ASSERT_TRUE(o.position.allFinite());
     ASSERT_EQ(o.flight, t.flight);
     EXPECT_EQ(o.cameras, std::vector<std::string>{"observation_model"});
-    EXPECT_TRUE(t.note.empty());  // no outliers configured
+    EXPECT_FALSE(t.outlier);  // no outliers configured
     // The true exposure lies on the 150 Hz grid.
     const double k = f.truth[i]->stamp.to_seconds() * 150.0;
     EXPECT_NEAR(k, std::round(k), 1e-6);
@@ -158,14 +158,14 @@ TEST(ObservationModel, HandOutliersOnlyInTheWindowAfterAHumanLaunch) {
   const RunResult r = bench().run_text(kGraph, human);
   ASSERT_TRUE(r.ok) << r.error;
   const Frames f = frames();
-  // Launch times from the truth's notes.
+  // Launch times: the first visible frame of each flight.
   std::map<std::int64_t, double> launch;
   int outliers = 0;
   for (std::size_t i = 0; i < f.truth.size(); ++i) {
     const auto& t = f.truth[i]->as<msg::BallState>();
     const auto& o = f.obs[i]->as<msg::BallObservation>();
     if (!launch.count(t.flight)) launch[t.flight] = f.truth[i]->stamp.to_seconds();  // first visible frame
-    if (t.note != "outlier") continue;
+    if (!t.outlier) continue;
     ++outliers;
     const Eigen::Vector3d off = o.position - t.position;
     EXPECT_GE(off.norm(), 0.05 - 1e-9);

@@ -120,22 +120,18 @@ TEST(ScriptedRally, LabelsAgreeWithTheScriptedRacketsOwnPrediction) {
     labels[d->as<msg::SimFlightLabel>().flight] = &d->as<msg::SimFlightLabel>();
   int compared = 0, counterfactual = 0;
   for (const Delivery* d : from("probe", "robot.plans")) {
-    const Json p = parse_detail(*d);
-    const auto it = labels.find(p["flight"].get<std::int64_t>());
+    const msg::RacketPlan& p = d->as<msg::RacketPlan>();
+    const auto it = labels.find(p.flight);
     if (it == labels.end()) continue;  // still in flight at the end
     const msg::SimFlightLabel& l = *it->second;
     ASSERT_TRUE(l.reaches_plane);
     EXPECT_TRUE(l.toward_robot);
     EXPECT_TRUE(l.plane_after_bounce);
     counterfactual += l.plane_counterfactual;
-    const Eigen::Vector3d predicted(p["ball_at_hit"]["position"][0], p["ball_at_hit"]["position"][1],
-                                    p["ball_at_hit"]["position"][2]);
-    const Eigen::Vector3d predicted_v(p["ball_at_hit"]["velocity"][0], p["ball_at_hit"]["velocity"][1],
-                                      p["ball_at_hit"]["velocity"][2]);
     // Two integrations of the same truth physics from different start times and grids.
-    EXPECT_LT((l.plane_position - predicted).norm(), 1e-3);
-    EXPECT_LT((l.plane_velocity - predicted_v).norm(), 0.01);
-    EXPECT_NEAR(l.plane_time.to_seconds(), p["t_hit"].get<double>(), 2e-4);
+    EXPECT_LT((l.plane_position - p.ball_position).norm(), 1e-3);
+    EXPECT_LT((l.plane_velocity - p.ball_velocity).norm(), 0.01);
+    EXPECT_NEAR(l.plane_time.to_seconds(), p.t_hit, 2e-4);
     ++compared;
   }
   EXPECT_GE(compared, 8);
@@ -236,11 +232,10 @@ double worst_plan_error(int* compared) {
   double worst = 0;
   *compared = 0;
   for (const Delivery* d : from("probe", "robot.plans")) {
-    const Json p = parse_detail(*d);
-    const auto it = plane.find(p["flight"].get<std::int64_t>());
+    const msg::RacketPlan& p = d->as<msg::RacketPlan>();
+    const auto it = plane.find(p.flight);
     if (it == plane.end()) continue;
-    const Json& x = p["ball_at_hit"]["position"];
-    worst = std::max(worst, (it->second - Eigen::Vector3d(x[0], x[1], x[2])).norm());
+    worst = std::max(worst, (it->second - p.ball_position).norm());
     ++*compared;
   }
   return worst;
@@ -308,7 +303,7 @@ TEST(ScriptedRally, BallMachineTopspinAndBackspinWithTheScriptedRacket) {
     double pitch = 0;
     int n = 0;
     for (const Delivery* d : from("probe", "robot.plans")) {
-      pitch += std::asin(parse_detail(*d)["normal"][2].get<double>());
+      pitch += std::asin(d->as<msg::RacketPlan>().normal.z());
       ++n;
     }
     ASSERT_GT(n, 0);

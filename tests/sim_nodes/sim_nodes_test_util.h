@@ -24,7 +24,6 @@ namespace topspin::sim::test {
 using topspin::testing::Delivery;
 using topspin::testing::from;
 using topspin::testing::mean;
-using topspin::testing::parse_detail;
 using topspin::testing::probe_log;
 using topspin::testing::read_file;
 using topspin::testing::repo_graph;

@@ -10,9 +10,9 @@
 //                                                        exposure + timestamp jitter), published
 //                                                        `latency` after the true exposure
 //             exposure_truth: topspin.BallState        the true state at each published frame's
-//                                                        true exposure time (stamp), note
-//                                                        "outlier" for a false detection; for
-//                                                        evaluating noise, rate and outliers
+//                                                        true exposure time (stamp), field
+//                                                        `outlier` true for a false detection;
+//                                                        for evaluating noise, rate and outliers
 //   params    rate, start_time, noise_sigma, dropout_probability, burst_start_probability,
 //             burst_mean_length, hand_window, hand_outlier_probability, hand_offset_min/max,
 //             random_outlier_probability, random_outlier_sigma, timestamp_jitter_sigma,
@@ -224,7 +224,7 @@ class ObservationModelNode final : public Node {
       b.velocity = o.truth->velocity;
       b.spin = o.truth->spin;
       b.flight = flight;
-      b.note = o.outlier ? "outlier" : "";
+      b.outlier = o.outlier;
       truth = std::move(b);
     }
     ctx.call_at(when, [this, &ctx, stamp, truth_stamp, outlier = o.outlier, obs = std::move(obs),

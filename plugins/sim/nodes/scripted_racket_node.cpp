@@ -13,9 +13,9 @@
 //                                            numbers (goals cycle per robot stroke within a rally)
 //   produces  racket  : topspin.RacketPose   at `rate` (default 250 Hz: the RSI cycle of 4 ms),
 //                                            stamped on the grid k / rate
-//             plans   : topspin.Event        "plan", one per planned stroke; detail = JSON (hit
-//                                            time and point, racket normal and velocity, goal,
-//                                            expected landing, converged)
+//             plans   : topspin.RacketPlan   one per planned stroke: hit time, predicted ball at
+//                                            the hit, racket position, normal and velocity, goal,
+//                                            expected landing, converged
 //   params    rate, hitting_plane_x, racket_speeds, approach_time, park_position, goals,
 //             max_reach_y, min_hit_height, min_pitch, max_pitch, pitch_step, prediction_step
 //
@@ -44,10 +44,7 @@ constexpr Input<msg::BallState> kTruth{"truth", "True ball state (sim/BallWorld.
 constexpr Input<msg::WorldConfig> kConfig{"config", "sim/BallWorld.config: the world's physics, table, racket, goals.", true};
 constexpr Input<msg::WorldEvent> kEvents{"events", "sim/BallWorld.events (the launches' rally numbers).", true};
 constexpr Output<msg::RacketPose> kRacket{"racket", "Racket pose and velocity in the table frame."};
-constexpr Output<Event> kPlans{"plans", "One 'plan' event per planned stroke (JSON detail)."};
-
-Json vec_json(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
-Json vec_json(const Eigen::Vector2d& v) { return Json::array({v.x(), v.y()}); }
+constexpr Output<msg::RacketPlan> kPlans{"plans", "One per planned stroke: the predicted ball at the hit and the racket."};
 
 ContactMaterial material_from(const msg::WorldConfig::Material& m, const char* what) {
   ContactMaterial out;
@@ -230,25 +227,25 @@ class ScriptedRacket final : public Node {
     const OracleRacket::Plan& plan = oracle_->history().back();
     ++planned_;
     if (plan.converged) ++converged_;
-    Json d;
-    d["flight"] = m.flight;
-    d["rally"] = plan.rally;
-    d["t_hit"] = plan.t_hit;
-    d["ball_at_hit"] = {{"position", vec_json(plan.ball_at_hit.position)},
-                        {"velocity", vec_json(plan.ball_at_hit.velocity)},
-                        {"spin", vec_json(plan.ball_at_hit.spin)}};
-    d["racket_position"] = vec_json(plan.racket_position);
-    d["normal"] = vec_json(plan.normal);
-    d["velocity"] = vec_json(plan.velocity);
-    d["speed"] = plan.speed;
-    d["goal"] = vec_json(plan.goal);
-    d["expected_landing"] = vec_json(plan.expected_landing);
-    d["converged"] = plan.converged;
+    msg::RacketPlan out;
+    out.flight = m.flight;
+    out.rally = plan.rally;
+    out.t_hit = plan.t_hit;
+    out.ball_position = plan.ball_at_hit.position;
+    out.ball_velocity = plan.ball_at_hit.velocity;
+    out.ball_spin = plan.ball_at_hit.spin;
+    out.racket_position = plan.racket_position;
+    out.normal = plan.normal;
+    out.racket_velocity = plan.velocity;
+    out.speed = plan.speed;
+    out.goal = plan.goal;
+    out.expected_landing = plan.expected_landing;
+    out.converged = plan.converged;
     Time plan_stamp = stamp;
     if (have_plan_stamp_ && plan_stamp < last_plan_stamp_) plan_stamp = last_plan_stamp_;
     have_plan_stamp_ = true;
     last_plan_stamp_ = plan_stamp;
-    ctx.publish(kPlans, plan_stamp, Event{"plan", d.dump()});
+    ctx.publish(kPlans, plan_stamp, std::move(out));
   }
 
   void publish_until(NodeContext& ctx, Time now) {

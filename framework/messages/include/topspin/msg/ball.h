@@ -93,7 +93,10 @@ struct BallState {
   std::optional<Eigen::Quaterniond> orientation;
   Sample sample = Sample::kGrid;
   std::string event;  // the world event at a sample other than kGrid (see above)
-  std::string note;
+  std::string note;   // for people only; data goes in the fields above
+  // A simulated exposure's truth whose observation is a false detection (sim/ObservationModel's
+  // exposure_truth: the published position is not this ball's).
+  bool outlier = false;
   template <class Self, class V>
   static void fields(Self& s, V& v) {
     v("valid", s.valid);
@@ -107,6 +110,7 @@ struct BallState {
     v("sample", s.sample, "0 grid, 1 launch, 2 before a contact, 3 after a contact, 4 end of the ball");
     v("event", s.event);
     v("note", s.note);
+    v("outlier", s.outlier, "sim/ObservationModel: the observation of this exposure is a false detection");
   }
 };
 

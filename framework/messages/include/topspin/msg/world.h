@@ -175,4 +175,41 @@ struct WorldEvent {
   }
 };
 
+// One stroke planned by sim/ScriptedRacket (its `plans` port), stamped with the truth sample that
+// made it: the predicted ball at the hit and the racket that meets it. Table frame, SI units.
+struct RacketPlan {
+  static constexpr std::string_view kTypeName = "topspin.RacketPlan";
+  static constexpr std::string_view kDoc = "A stroke planned by sim/ScriptedRacket: the ball at the hit and the racket.";
+  std::int64_t flight = -1;  // the incoming flight (run-wide id)
+  std::int64_t rally = 0;
+  double t_hit = 0;  // s
+  Eigen::Vector3d ball_position = Eigen::Vector3d::Zero();  // m, the predicted ball at the hit
+  Eigen::Vector3d ball_velocity = Eigen::Vector3d::Zero();  // m/s, just before it
+  Eigen::Vector3d ball_spin = Eigen::Vector3d::Zero();      // rad/s
+  Eigen::Vector3d racket_position = Eigen::Vector3d::Zero();  // m, racket centre at the hit
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitX();          // the red face's unit normal
+  Eigen::Vector3d racket_velocity = Eigen::Vector3d::Zero();  // m/s
+  double speed = 0;                                           // m/s, |racket_velocity|
+  Eigen::Vector2d goal = Eigen::Vector2d::Zero();             // m, the aimed landing point (x, y)
+  Eigen::Vector2d expected_landing = Eigen::Vector2d::Zero(); // m, where the planned shot lands
+  bool converged = false;                                     // the landing is within 2 cm of the goal
+
+  template <class Self, class V>
+  static void fields(Self& s, V& v) {
+    v("flight", s.flight);
+    v("rally", s.rally);
+    v("t_hit", s.t_hit, "s");
+    v("ball_position", s.ball_position, "m");
+    v("ball_velocity", s.ball_velocity, "m/s");
+    v("ball_spin", s.ball_spin, "rad/s");
+    v("racket_position", s.racket_position, "m");
+    v("normal", s.normal);
+    v("racket_velocity", s.racket_velocity, "m/s");
+    v("speed", s.speed, "m/s");
+    v("goal", s.goal, "m");
+    v("expected_landing", s.expected_landing, "m");
+    v("converged", s.converged);
+  }
+};
+
 }  // namespace topspin::msg
