@@ -28,7 +28,7 @@ nodes:
     # from (late_miss_is_failure: false); a refused stroke stays a failure. docs/learning.md,
     # "Drills".
     params: {target: ~, referee_goals: true, base: model, safe_action: [0, 0, 0],
-             model_speeds: [1.2, 1.6], model_k_d: 0.131837, model_k_m: 0.00259503, model_gravity: 9.56353,
+             model_speeds: [1.2, 1.6], k_d: 0.131837, k_m: 0.00259503, gravity: 9.56353,
              min_hit_height: 0.14, min_hit_height_band: 0.02,
              box_lower: [-3, -4, -0.2], box_upper: [3, 4, 0.2], warmup_noise: [1, 1, 0.04],
              absolute_box_lower: [-40, -50, 0.4], absolute_box_upper: [40, 35, 2.5],

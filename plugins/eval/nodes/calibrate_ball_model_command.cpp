@@ -8,9 +8,9 @@
 // the fitted model: bounce point error, hitting-plane time and position errors after the bounce;
 // mean and median) and the fitted values, lists the skipped flights with their reasons, and with
 // --graph G --out F writes F: a graph fragment that sets, for every node of G, the ball model
-// parameters that node declares under the name it uses today (estimation nodes: k_d, k_m with 0 =
-// derived, bounce_*; policy/ModelStroke: k_d, k_m; policy/LearnedStroke: model_k_d, model_k_m;
-// eval/CsvFlightSource: the translation corrected by the fitted table height). G then takes it
+// parameters that node declares (every node that models the ball's flight declares the one ball
+// physics group, domain_params/ball_physics_params.h: k_d, k_m with 0 = derived; the estimation
+// nodes also bounce_*; eval/CsvFlightSource: the translation corrected by the fitted table height). G then takes it
 // with one line at its top: `extends: F`.
 // Exit status: 0 fitted, 1 no fit (or a file error), 2 usage error.
 #include <filesystem>
@@ -80,11 +80,8 @@ std::vector<std::pair<std::string, std::string>> node_lines(const NodeDef& def, 
   const NodeSpec& spec = def.spec;
   auto has = [&](const char* n) { return spec.find_param(n) != nullptr; };
   const bool friction = m.at("bounce_model") == "friction";
-  for (const char* prefix : {"", "model_"}) {
-    const std::string kd = std::string(prefix) + "k_d", km = std::string(prefix) + "k_m";
-    if (has(kd.c_str())) out.emplace_back(kd, num(m.at("k_d")));
-    if (has(km.c_str())) out.emplace_back(km, num(m.at("k_m")));
-  }
+  if (has("k_d")) out.emplace_back("k_d", num(m.at("k_d")));
+  if (has("k_m")) out.emplace_back("k_m", num(m.at("k_m")));
   if (has("bounce_restitution")) {
     if (!friction) {
       out.emplace_back("bounce_restitution", num(m.at("restitution")));
@@ -229,9 +226,9 @@ int calibrate_ball_model_command(const std::vector<std::string>& args, std::ostr
       << " flights, bounce model " << m.at("bounce_model").get<std::string>() << ") for the nodes of " << graph_file
       << ".\n# Use: add `extends: " << fs::path(out_file).filename().string()
       << "` (relative to that graph) as its first line.\n"
-         "# Each node gets the parameters it declares, under its own names: the estimation nodes k_d and k_m (0 would\n"
-         "# mean derived from C_D / C_M) and bounce_*, policy/ModelStroke k_d and k_m, policy/LearnedStroke model_k_d\n"
-         "# and model_k_m, eval/CsvFlightSource the translation with the fitted table height. A value the graph\n"
+         "# Each node gets the parameters it declares: every node that models the ball's flight (the estimation\n"
+         "# nodes, policy/ModelStroke, policy/LearnedStroke) k_d and k_m (0 would mean derived from C_D / C_M), the\n"
+         "# estimation nodes also bounce_*, eval/CsvFlightSource the translation with the fitted table height. A value the graph\n"
          "# sets itself wins over this file (extends:), so delete such a line there (e.g. the translation).\n"
          "nodes:\n";
     int written = 0;

@@ -14,7 +14,9 @@
 //             reach_step / max_reach_delay with the robot model parameters (the planner's: a
 //             stroke robot/MotionPlanner would refuse is met later along the flight where it
 //             passes), late_miss_is_failure (a miss of a stroke that passed that check is the
-//             robot's lateness: learned or not) (docs/learning.md section 11).
+//             robot's lateness: learned or not); the ball physics group of the return model and
+//             the later hit (domain_params/ball_physics_params.h: k_d, k_m, gravity, radius, ...,
+//             the estimators' names and values) (docs/learning.md section 11).
 // A drill is "the rally graph with policy/LearnedStroke and a goal schedule": goals [2.0, 0]
 // for serve, [2.4, 0] for I-/V-play and the ball machine, [2.2, -0.3, 2.2, 0.3] for X-play.
 // Training: synchronous in virtual time (deterministic; the clock stands still meanwhile),
@@ -22,6 +24,7 @@
 // Saving: at stop(), when save_path is set (networks, Adam states, buffer, normalisation,
 // hyperparameters, format version, checksum); loading at configure() from load_path, refusing
 // a corrupt file or one whose algorithm, layer sizes, activation or action box differ.
+#include <topspin/domain_params/ball_physics_params.h>
 #include <topspin/domain_params/table_params.h>
 #include <topspin/domain_params/torch_params.h>
 #include <topspin/plugin.h>
@@ -110,15 +113,10 @@ class LearnedStrokeNode final : public Node {
                         "they are residuals on the heuristic stroke of Appendix B VI (topspin_spin_y ... speed below, yaw "
                         "aimed at the mean goal of the schedule): safe_action 0 = the heuristic's stroke, the warm-up is "
                         "the heuristic plus noise, box bounds the residual and absolute_box the executed stroke. model: "
-                        "the same with policy/ModelStroke's stroke for the mean goal (model_speeds, model_k_d, model_k_m, "
-                        "model_gravity; the rubber of domain/racket_rebound.h) as the base."))
+                        "the same with policy/ModelStroke's stroke for the mean goal (model_speeds, the ball physics k_d, "
+                        "k_m, gravity, radius; the rubber of domain/racket_rebound.h) as the base."))
         .param(ParamSpec::reals("model_speeds", ModelStrokeOptions{}.speeds).unit("m/s").range(0.05, 5.0)
                    .doc("base model: racket speeds to try (policy/ModelStroke's speeds)."))
-        .param(ParamSpec::real("model_k_d", domain::BallFlightModel{}.k_d()).unit("1/m").range(0, 10)
-                   .doc("base model: drag constant of eq. 3.1 (the estimator's calibrated value)."))
-        .param(ParamSpec::real("model_k_m", domain::BallFlightModel{}.k_m()).range(0, 1).doc("base model: Magnus constant."))
-        .param(ParamSpec::real("model_gravity", domain::BallFlightModel{}.gravity()).unit("m/s^2").range(0, 20)
-                   .doc("base model: gravity."))
         .param(ParamSpec::real("topspin_spin_y", HeuristicOptions{}.topspin_spin_y).unit("rad/s").max(0)
                    .doc("base heuristic: topspin end point (w_y at the hitting plane)."))
         .param(ParamSpec::real("topspin_pitch_deg", 28.0).unit("deg").range(-80, 80).doc("base heuristic: pitch at the topspin end point."))
@@ -154,7 +152,7 @@ class LearnedStrokeNode final : public Node {
                         "stroke the check refused stays a failure."))
         .param(ParamSpec::real("min_hit_height", 0.0).unit("m").range(0, 1)
                    .doc("As policy/ModelStroke's: a rising ball lower than this above the table at the hitting plane is met "
-                        "later along its flight (by the model_k_d / model_k_m / model_gravity flight model), where it is "
+                        "later along its flight (by the ball physics group's flight model: k_d, k_m, gravity), where it is "
                         "this high; the learner sees the state there (0: off)."))
         .param(ParamSpec::real("max_hit_delay", ModelStrokeOptions{}.max_hit_delay).unit("s").range(0, 0.3)
                    .doc("At most this long after the plane crossing."))
@@ -173,8 +171,10 @@ class LearnedStrokeNode final : public Node {
                    .doc("The reach search goes at most this far past the hitting point."))
         .param(ParamSpec::real("roll_deg", 0.0).unit("deg").range(-180, 180).doc("Racket roll (x angle) at y = 0."))
         .param(ParamSpec::real("roll_per_m_deg", 0.0).unit("deg/m").range(-360, 360).doc("Roll change per metre of hitting y."))
-        .param(ParamSpec::real("ball_radius", 0.02).unit("m").range(0.0, 0.05).doc("Racket centre offset behind the ball centre."))
         .param(ParamSpec::integer("seed", 0).min(0).doc("Seed of the networks and the exploration; 0: the node's graph seed."));
+    // The return model's and the later hit's flight; its radius is also the rubber's contact
+    // radius and the racket centre's offset behind the ball centre.
+    domain_params::add_ball_physics_params(spec);
     domain_params::add_torch_params(spec);
     domain_params::add_robot_model_params(spec);
     domain_params::add_table_params(spec, /*surface_z_supported=*/false);  // the model base's return flight
@@ -221,11 +221,8 @@ class LearnedStrokeNode final : public Node {
     ModelStrokeOptions model;
     model.speeds = p.reals("model_speeds");
     model.table = domain_params::table_from_params(p);
-    model.flight.k_d_override = p.real("model_k_d");
-    model.flight.k_m_override = p.real("model_k_m");
-    model.flight.gravity = p.real("model_gravity");
-    model.flight.radius = p.real("ball_radius");
-    model.rubber.radius = p.real("ball_radius");
+    model.flight = domain_params::ball_physics_from_params(p);
+    model.rubber.radius = model.flight.radius;
     model.min_hit_height = p.real("min_hit_height");
     model.max_hit_delay = p.real("max_hit_delay");
     model.min_hit_height_band = p.real("min_hit_height_band");
@@ -286,7 +283,7 @@ class LearnedStrokeNode final : public Node {
     late_miss_is_failure_ = p.boolean("late_miss_is_failure");
     roll_.offset = deg_to_rad(p.real("roll_deg"));
     roll_.per_metre = deg_to_rad(p.real("roll_per_m_deg"));
-    radius_ = p.real("ball_radius");
+    radius_ = domain_params::ball_physics_from_params(p).radius;
     save_path_ = p.text("save_path");
     set_torch_threads(domain_params::torch_threads_from_params(p));
 

@@ -6,13 +6,15 @@
 //   produces  target     : topspin.StrokeTarget (one per prediction, same stamp; its note holds the
 //                          model's predicted landing point)
 //   params    target, speeds; the rubber (rubber_restitution, rubber_restitution_slope,
-//             rubber_min_restitution, rubber_friction, rubber_tangential_restitution); the flight
-//             constants k_d, k_m, gravity (the estimator's calibrated values); net_clearance;
+//             rubber_min_restitution, rubber_friction, rubber_tangential_restitution); the ball
+//             physics group (domain_params/ball_physics_params.h: k_d, k_m, gravity, radius, ...,
+//             under the estimators' names; set to the estimator's calibrated values); net_clearance;
 //             yaw/pitch ranges; roll; min_hit_height, max_hit_delay (a low rising ball is met
 //             later along its flight, where it is higher: the target's time and point move),
 //             min_hit_height_band (that choice kept steady within a flight).
 // The model is as good as its calibration: docs/rally.md measures it with the simulated rubber's
 // values and with deliberately wrong ones.
+#include <topspin/domain_params/ball_physics_params.h>
 #include <topspin/domain_params/table_params.h>
 #include <topspin/plugin.h>
 
@@ -31,7 +33,6 @@ class ModelStrokeNode final : public Node {
 
   static NodeSpec spec() {
     const ModelStrokeOptions d;
-    const domain::BallFlightModel flight(d.flight);
     NodeSpec s = NodeSpec("policy/ModelStroke",
                     "Face angles that land the return on the target by inverting a racket rebound + flight model; "
                     "racket velocity toward the opponent as the heuristic's.")
@@ -50,9 +51,6 @@ class ModelStrokeNode final : public Node {
         .param(ParamSpec::real("rubber_friction", d.rubber.friction).range(0, 10).doc("Coulomb friction ball-rubber."))
         .param(ParamSpec::real("rubber_tangential_restitution", d.rubber.tangential_restitution).range(0, 1)
                    .doc("Tangential restitution at grip (elastic rebound of the rubber)."))
-        .param(ParamSpec::real("k_d", flight.k_d()).unit("1/m").range(0, 10).doc("Drag constant of eq. 3.1."))
-        .param(ParamSpec::real("k_m", flight.k_m()).range(0, 1).doc("Magnus constant of eq. 3.1."))
-        .param(ParamSpec::real("gravity", flight.gravity()).unit("m/s^2").range(0, 20).doc("Gravity."))
         .param(ParamSpec::real("net_clearance", d.net_clearance).unit("m").range(0, 0.5)
                    .doc("Required height of the ball's bottom above the net's top edge."))
         .param(ParamSpec::reals("yaw_range_deg", {-40.0, 40.0}).size(2).unit("deg").range(-80, 80).doc("Yaw range."))
@@ -66,9 +64,10 @@ class ModelStrokeNode final : public Node {
                    .doc("At most this long after the plane crossing."))
         .param(ParamSpec::real("min_hit_height_band", d.min_hit_height_band).unit("m").range(0, 0.2)
                    .doc("Hysteresis of min_hit_height within a flight: a ball met later stays met later until it is this "
-                        "much higher at the plane, and the other way round (0: every prediction decides anew)."))
-        .param(ParamSpec::real("ball_radius", 0.02).unit("m").range(0.0, 0.05)
-                   .doc("Racket centre = hitting point - radius * face normal."));
+                        "much higher at the plane, and the other way round (0: every prediction decides anew)."));
+    // The return's flight; its radius is also the rubber's contact radius and the racket centre's
+    // offset behind the ball centre (racket centre = hitting point - radius * face normal).
+    domain_params::add_ball_physics_params(s);
     domain_params::add_table_params(s, /*surface_z_supported=*/false);  // the return's flight: net, landing
     s.rule([](const Params& p) { options_from(p).validate(); });
     return s;
@@ -86,11 +85,8 @@ class ModelStrokeNode final : public Node {
     o.rubber.min_restitution = p.real("rubber_min_restitution");
     o.rubber.friction = p.real("rubber_friction");
     o.rubber.tangential_restitution = p.real("rubber_tangential_restitution");
-    o.rubber.radius = p.real("ball_radius");
-    o.flight.k_d_override = p.real("k_d");
-    o.flight.k_m_override = p.real("k_m");
-    o.flight.gravity = p.real("gravity");
-    o.flight.radius = p.real("ball_radius");
+    o.flight = domain_params::ball_physics_from_params(p);
+    o.rubber.radius = o.flight.radius;
     o.net_clearance = p.real("net_clearance");
     o.yaw_min = deg_to_rad(p.reals("yaw_range_deg")[0]);
     o.yaw_max = deg_to_rad(p.reals("yaw_range_deg")[1]);
@@ -107,7 +103,7 @@ class ModelStrokeNode final : public Node {
   void configure(NodeContext& ctx) override {
     const Params& p = ctx.params();
     o_ = options_from(p);  // valid: a rule of the spec
-    radius_ = p.real("ball_radius");
+    radius_ = o_.flight.radius;
     auto stroke = [this](const msg::PredictedTrajectory& pred, const StateVector& state) {
       const std::optional<double> previous =
           pred.flight >= 0 && pred.flight == later_flight_ ? std::optional<double>(later_delay_) : std::nullopt;

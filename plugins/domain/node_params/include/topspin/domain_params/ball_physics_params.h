@@ -4,8 +4,9 @@
 // k_d / k_m = 0: derived from the coefficients (eqs. 3.2-3.3); > 0: a calibrated value, which
 // replaces the derived one. The spin source and every consumer of its spin must use the same k_m
 // (the Magnus fit measures k_m w).
-//   add_ball_physics_params(spec)            the estimators, the predictor, MagnusSpin
-//   add_ball_physics_params(spec, "model_")  a node whose own names would clash (model_k_d, ...)
+//   add_ball_physics_params(spec)            the estimators, the predictor, MagnusSpin,
+//                                            policy/ModelStroke, policy/LearnedStroke
+//   add_ball_physics_params(spec, "prefix_") a node whose own names would clash
 //   ball_physics_from_params(params[, prefix])
 #pragma once
 
