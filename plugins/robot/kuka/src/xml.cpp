@@ -128,6 +128,360 @@ std::optional<std::string_view> XmlDocument::attribute(int element, std::string_
   return std::nullopt;
 }
 
+// One pass over the input, building the document's elements, attributes and arena. Every
+// reader below starts at `pos`, advances it past what it consumed, and on bad input returns false
+// after XmlDocument::fail() recorded the byte offset and what is wrong.
+class XmlDocument::Parser {
+ public:
+  Parser(XmlDocument& doc, std::string_view in, const XmlLimits& limits)
+      : doc_(doc), in_(in), n_(in.size()), limits_(limits) {
+    last_child_stack_.reserve(static_cast<std::size_t>(limits.max_depth) + 1);
+  }
+
+  bool run() {
+    if (!prolog()) return false;
+    while (pos_ < n_ && !root_closed_) {
+      if (at(pos_) != '<') {
+        if (!character_data()) return false;
+      } else if (starts(pos_, "<!--")) {
+        if (!comment()) return false;
+      } else if (starts(pos_, "<![CDATA[")) {
+        if (!cdata()) return false;
+      } else if (starts(pos_, "<!")) {
+        return fail(pos_, "DOCTYPE and other declarations are not accepted");
+      } else if (starts(pos_, "<?")) {
+        return fail(pos_, "processing instructions are not accepted here");
+      } else if (starts(pos_, "</")) {
+        if (!end_tag()) return false;
+      } else if (!start_tag()) {
+        return false;
+      }
+    }
+    if (!root_closed_) {
+      if (doc_.elements_.empty()) return fail(pos_, "truncated: no complete root element");
+      return fail(pos_, "truncated: " + std::to_string(open_count_) + " element(s) still open, innermost <" +
+                            std::string(doc_.elements_[static_cast<std::size_t>(open_)].name) + ">");
+    }
+    return epilogue();
+  }
+
+ private:
+  unsigned char at(std::size_t i) const { return static_cast<unsigned char>(in_[i]); }
+  bool starts(std::size_t i, std::string_view s) const { return in_.substr(i, s.size()) == s; }
+  bool fail(std::size_t offset, std::string message) { return doc_.fail(offset, std::move(message)); }
+  void skip_space() {
+    while (pos_ < n_ && is_space(at(pos_))) ++pos_;
+  }
+
+  // Copies `s` into the arena and returns a stable view.
+  std::string_view store(std::string_view s) {
+    const std::size_t begin = doc_.arena_.size();
+    doc_.arena_.append(s);
+    return std::string_view(doc_.arena_.data() + begin, s.size());
+  }
+
+  bool read_name(const char* what, std::string_view& out) {
+    const std::size_t begin = pos_;
+    if (pos_ >= n_) return fail(pos_, std::string("truncated: expected ") + what + " name");
+    if (!is_name_start(at(pos_))) {
+      return fail(pos_, std::string("expected ") + what + " name, found " + describe_byte(at(pos_)));
+    }
+    while (pos_ < n_ && is_name_char(at(pos_))) ++pos_;
+    if (pos_ - begin > limits_.max_name_bytes) {
+      return fail(begin, std::string(what) + " name longer than " + std::to_string(limits_.max_name_bytes) + " bytes");
+    }
+    out = store(in_.substr(begin, pos_ - begin));
+    return true;
+  }
+
+  // One reference at pos ('&'), decoded and appended to the arena.
+  bool read_reference() {
+    const std::size_t begin = pos_;
+    ++pos_;  // '&'
+    const std::size_t semi = in_.find(';', pos_);
+    if (semi == std::string_view::npos || semi - pos_ > 10) return fail(begin, "unterminated or unknown entity reference");
+    const std::string_view ref = in_.substr(pos_, semi - pos_);
+    pos_ = semi + 1;
+    std::string& arena = doc_.arena_;
+    if (ref == "lt") { arena.push_back('<'); return true; }
+    if (ref == "gt") { arena.push_back('>'); return true; }
+    if (ref == "amp") { arena.push_back('&'); return true; }
+    if (ref == "quot") { arena.push_back('"'); return true; }
+    if (ref == "apos") { arena.push_back('\''); return true; }
+    if (ref.size() >= 2 && ref[0] == '#') {
+      std::uint32_t cp = 0;
+      const bool hex = ref[1] == 'x';
+      const std::string_view digits = ref.substr(hex ? 2 : 1);
+      if (digits.empty() || digits.size() > 7) return fail(begin, "malformed character reference");
+      for (char c : digits) {
+        std::uint32_t d;
+        if (c >= '0' && c <= '9') d = static_cast<std::uint32_t>(c - '0');
+        else if (hex && c >= 'a' && c <= 'f') d = static_cast<std::uint32_t>(c - 'a' + 10);
+        else if (hex && c >= 'A' && c <= 'F') d = static_cast<std::uint32_t>(c - 'A' + 10);
+        else return fail(begin, "malformed character reference");
+        cp = cp * (hex ? 16u : 10u) + d;
+      }
+      if (cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF) || (cp < 0x20 && cp != 0x9 && cp != 0xA && cp != 0xD) ||
+          cp == 0x7F) {
+        return fail(begin, "character reference to a forbidden code point");
+      }
+      append_utf8(arena, cp);
+      return true;
+    }
+    return fail(begin, "unknown entity '&" + std::string(ref) + ";' (no DTD entities are supported)");
+  }
+
+  bool comment() {
+    const std::size_t end = in_.find("-->", pos_ + 4);
+    if (end == std::string_view::npos) return fail(pos_, "truncated: unterminated comment");
+    pos_ = end + 3;
+    return true;
+  }
+
+  // White space and comments.
+  bool skip_misc() {
+    for (;;) {
+      skip_space();
+      if (!starts(pos_, "<!--")) return true;
+      if (!comment()) return false;
+    }
+  }
+
+  // Byte order mark, XML declaration, white space and comments up to the root element.
+  bool prolog() {
+    if (starts(pos_, "\xEF\xBB\xBF")) pos_ += 3;
+    if (starts(pos_, "<?xml")) {
+      const std::size_t end = in_.find("?>", pos_);
+      if (end == std::string_view::npos) return fail(pos_, "truncated: unterminated XML declaration");
+      for (std::size_t i = pos_; i < end; ++i) {
+        if (is_forbidden(at(i))) return fail(i, "forbidden " + describe_byte(at(i)) + " in XML declaration");
+      }
+      pos_ = end + 2;
+    }
+    if (!skip_misc()) return false;
+    if (pos_ >= n_) return fail(pos_, "no root element");
+    if (at(pos_) != '<') return fail(pos_, "expected the root element, found " + describe_byte(at(pos_)));
+    return true;
+  }
+
+  // After the root element: white space, comments and (where allowed) NUL padding only.
+  bool epilogue() {
+    for (;;) {
+      if (!skip_misc()) return false;
+      if (pos_ < n_ && at(pos_) == 0 && limits_.allow_trailing_nul) {
+        while (pos_ < n_ && at(pos_) == 0) ++pos_;
+        continue;
+      }
+      break;
+    }
+    if (pos_ < n_) return fail(pos_, "content after the root element, found " + describe_byte(at(pos_)));
+    return true;
+  }
+
+  // An element has at most one text run (character data or CDATA).
+  bool open_element_has_no_text(std::size_t begin) {
+    const XmlElement& e = doc_.elements_[static_cast<std::size_t>(open_)];
+    if (!e.text.empty()) return fail(begin, "mixed content: <" + std::string(e.name) + "> has more than one text run");
+    return true;
+  }
+  void set_text(std::string_view text) { doc_.elements_[static_cast<std::size_t>(open_)].text = text; }
+
+  bool cdata() {
+    if (open_ < 0) return fail(pos_, "CDATA outside the root element");
+    const std::size_t begin = pos_;
+    const std::size_t end = in_.find("]]>", pos_ + 9);
+    if (end == std::string_view::npos) return fail(pos_, "truncated: unterminated CDATA section");
+    const std::string_view raw = in_.substr(pos_ + 9, end - pos_ - 9);
+    for (std::size_t i = 0; i < raw.size(); ++i) {
+      const auto c = static_cast<unsigned char>(raw[i]);
+      if (is_forbidden(c)) return fail(pos_ + 9 + i, "forbidden " + describe_byte(c) + " in CDATA");
+    }
+    pos_ = end + 3;
+    if (raw.empty()) return true;
+    if (!open_element_has_no_text(begin)) return false;
+    if (raw.size() > limits_.max_value_bytes) return fail(begin, "text longer than " + std::to_string(limits_.max_value_bytes) + " bytes");
+    set_text(store(raw));
+    return true;
+  }
+
+  bool end_tag() {
+    const std::size_t begin = pos_;
+    pos_ += 2;
+    // End-tag names are compared against the input and need no storage.
+    const std::size_t name_begin = pos_;
+    if (pos_ >= n_) return fail(pos_, "truncated: expected end tag name");
+    if (!is_name_start(at(pos_))) return fail(pos_, "expected end tag name, found " + describe_byte(at(pos_)));
+    while (pos_ < n_ && is_name_char(at(pos_))) ++pos_;
+    const std::string_view name = in_.substr(name_begin, pos_ - name_begin);
+    skip_space();
+    if (pos_ >= n_) return fail(pos_, "truncated: unterminated end tag </" + std::string(name));
+    if (at(pos_) != '>') return fail(pos_, "expected '>' in end tag, found " + describe_byte(at(pos_)));
+    ++pos_;
+    if (open_ < 0) return fail(begin, "end tag </" + std::string(name) + "> without a start tag");
+    const XmlElement& e = doc_.elements_[static_cast<std::size_t>(open_)];
+    if (e.name != name) {
+      return fail(begin, "end tag </" + std::string(name) + "> does not match <" + std::string(e.name) + ">");
+    }
+    open_ = e.parent;
+    last_child_stack_.pop_back();
+    --open_count_;
+    if (open_ < 0) root_closed_ = true;
+    return true;
+  }
+
+  // One name="value" of the start tag of `e` (named `element`), at pos.
+  bool attribute(const XmlElement& e, std::string_view element) {
+    std::string_view name;
+    if (!read_name("attribute", name)) return false;
+    skip_space();
+    if (pos_ >= n_) return fail(pos_, "truncated: attribute " + std::string(name) + " without a value");
+    if (at(pos_) != '=') return fail(pos_, "expected '=' after attribute " + std::string(name) + ", found " + describe_byte(at(pos_)));
+    ++pos_;
+    skip_space();
+    if (pos_ >= n_) return fail(pos_, "truncated: attribute " + std::string(name) + " without a value");
+    const unsigned char quote = at(pos_);
+    if (quote != '"' && quote != '\'') return fail(pos_, "attribute value of " + std::string(name) + " must be quoted");
+    ++pos_;
+    std::string& arena = doc_.arena_;
+    const std::size_t value_begin = arena.size();
+    const std::size_t raw_begin = pos_;
+    for (;;) {
+      if (pos_ >= n_) return fail(raw_begin, "truncated: unterminated value of attribute " + std::string(name));
+      const unsigned char v = at(pos_);
+      if (v == quote) {
+        ++pos_;
+        break;
+      }
+      if (v == '<') return fail(pos_, "'<' in the value of attribute " + std::string(name));
+      if (is_forbidden(v)) return fail(pos_, "forbidden " + describe_byte(v) + " in the value of attribute " + std::string(name));
+      if (v == '&') {
+        if (!read_reference()) return false;
+      } else {
+        arena.push_back(static_cast<char>(v));
+        ++pos_;
+      }
+      if (arena.size() - value_begin > limits_.max_value_bytes) {
+        return fail(raw_begin, "value of attribute " + std::string(name) + " longer than " +
+                                   std::to_string(limits_.max_value_bytes) + " bytes");
+      }
+    }
+    const std::string_view value(arena.data() + value_begin, arena.size() - value_begin);
+    auto& attributes = doc_.attributes_;
+    for (std::uint32_t i = e.first_attribute; i < attributes.size(); ++i) {
+      if (attributes[i].name == name) return fail(raw_begin, "duplicate attribute " + std::string(name) + " in <" + std::string(element) + ">");
+    }
+    if (attributes.size() - e.first_attribute >= limits_.max_attributes_per_element) {
+      return fail(raw_begin, "more than " + std::to_string(limits_.max_attributes_per_element) + " attributes in <" +
+                                 std::string(element) + ">");
+    }
+    if (attributes.size() >= limits_.max_attributes) {
+      return fail(raw_begin, "more than " + std::to_string(limits_.max_attributes) + " attributes");
+    }
+    attributes.push_back(XmlAttribute{name, value});
+    return true;
+  }
+
+  bool start_tag() {
+    const std::size_t begin = pos_;
+    auto& elements = doc_.elements_;
+    if (open_ < 0 && !elements.empty()) return fail(pos_, "more than one root element");
+    ++pos_;
+    std::string_view name;
+    if (!read_name("element", name)) return false;
+    if (elements.size() >= limits_.max_elements) {
+      return fail(begin, "more than " + std::to_string(limits_.max_elements) + " elements");
+    }
+    const int depth = open_ < 0 ? 1 : elements[static_cast<std::size_t>(open_)].depth + 1;
+    if (depth > limits_.max_depth) return fail(begin, "nesting deeper than " + std::to_string(limits_.max_depth) + " levels");
+    XmlElement e;
+    e.name = name;
+    e.parent = open_;
+    e.depth = depth;
+    e.first_attribute = static_cast<std::uint32_t>(doc_.attributes_.size());
+    bool self_closing = false;
+    for (;;) {
+      const std::size_t ws_begin = pos_;
+      skip_space();
+      if (pos_ >= n_) return fail(pos_, "truncated: unterminated start tag <" + std::string(name));
+      if (at(pos_) == '>') {
+        ++pos_;
+        break;
+      }
+      if (at(pos_) == '/') {
+        if (pos_ + 1 >= n_) return fail(pos_, "truncated: unterminated start tag <" + std::string(name));
+        if (at(pos_ + 1) != '>') return fail(pos_ + 1, "expected '>' after '/' in <" + std::string(name) + ">");
+        pos_ += 2;
+        self_closing = true;
+        break;
+      }
+      if (pos_ == ws_begin) {
+        return fail(pos_, "expected white space, '>' or '/>' in <" + std::string(name) + ">, found " + describe_byte(at(pos_)));
+      }
+      if (!attribute(e, name)) return false;
+    }
+    e.attribute_count = static_cast<std::uint32_t>(doc_.attributes_.size()) - e.first_attribute;
+    const int index = static_cast<int>(elements.size());
+    elements.push_back(e);
+    if (open_ >= 0) {
+      int& last = last_child_stack_.back();
+      if (last < 0) elements[static_cast<std::size_t>(open_)].first_child = index;
+      else elements[static_cast<std::size_t>(last)].next_sibling = index;
+      last = index;
+    }
+    if (self_closing) {
+      if (open_ < 0) root_closed_ = true;
+    } else {
+      open_ = index;
+      last_child_stack_.push_back(-1);
+      ++open_count_;
+    }
+    return true;
+  }
+
+  // Text up to the next '<': kept (decoded, trimmed) unless it is white space only.
+  bool character_data() {
+    if (open_ < 0) return fail(pos_, "text outside the root element, found " + describe_byte(at(pos_)));
+    std::string& arena = doc_.arena_;
+    const std::size_t text_begin = arena.size();
+    const std::size_t raw_begin = pos_;
+    while (pos_ < n_ && at(pos_) != '<') {
+      const unsigned char v = at(pos_);
+      if (is_forbidden(v)) return fail(pos_, "forbidden " + describe_byte(v) + " in character data");
+      if (v == '&') {
+        if (!read_reference()) return false;
+      } else {
+        arena.push_back(static_cast<char>(v));
+        ++pos_;
+      }
+      if (arena.size() - text_begin > limits_.max_value_bytes) {
+        return fail(raw_begin, "text longer than " + std::to_string(limits_.max_value_bytes) + " bytes");
+      }
+    }
+    const std::string_view text(arena.data() + text_begin, arena.size() - text_begin);
+    std::size_t a = 0, b = text.size();
+    while (a < b && is_space(static_cast<unsigned char>(text[a]))) ++a;
+    while (b > a && is_space(static_cast<unsigned char>(text[b - 1]))) --b;
+    if (a == b) {
+      arena.resize(text_begin);
+      return true;
+    }
+    if (!open_element_has_no_text(raw_begin)) return false;
+    set_text(text.substr(a, b - a));
+    return true;
+  }
+
+  XmlDocument& doc_;
+  const std::string_view in_;
+  const std::size_t n_;
+  const XmlLimits& limits_;
+  std::size_t pos_ = 0;
+  int open_ = -1;  // innermost open element
+  std::size_t open_count_ = 0;
+  // The last child of every open element, to append its next sibling.
+  std::vector<int> last_child_stack_;
+  bool root_closed_ = false;
+};
+
 bool XmlDocument::parse(std::string_view in, const XmlLimits& limits) {
   elements_.clear();
   attributes_.clear();
@@ -142,303 +496,7 @@ bool XmlDocument::parse(std::string_view in, const XmlLimits& limits) {
   // Every stored string (names, decoded values) is at most as long as its source text, so an
   // arena with the input's capacity never reallocates and the views into it stay valid.
   if (arena_.capacity() < in.size() + 16) arena_.reserve(in.size() + 16);
-
-  const std::size_t n = in.size();
-  std::size_t pos = 0;
-  auto at = [&](std::size_t i) -> unsigned char { return static_cast<unsigned char>(in[i]); };
-  auto starts = [&](std::size_t i, std::string_view s) { return in.substr(i, s.size()) == s; };
-
-  // Copies `s` into the arena and returns a stable view.
-  auto store = [&](std::string_view s) -> std::string_view {
-    const std::size_t begin = arena_.size();
-    arena_.append(s);
-    return std::string_view(arena_.data() + begin, s.size());
-  };
-
-  // Reads a name at pos; returns empty view on failure (after calling fail()).
-  auto read_name = [&](const char* what, std::string_view& out) -> bool {
-    const std::size_t begin = pos;
-    if (pos >= n) return fail(pos, std::string("truncated: expected ") + what + " name");
-    if (!is_name_start(at(pos))) {
-      return fail(pos, std::string("expected ") + what + " name, found " + describe_byte(at(pos)));
-    }
-    while (pos < n && is_name_char(at(pos))) ++pos;
-    if (pos - begin > limits.max_name_bytes) {
-      return fail(begin, std::string(what) + " name longer than " +
-                             std::to_string(limits.max_name_bytes) + " bytes");
-    }
-    out = store(in.substr(begin, pos - begin));
-    return true;
-  };
-
-  // Decodes one reference starting at pos ('&'), appending to arena_.
-  auto read_reference = [&]() -> bool {
-    const std::size_t begin = pos;
-    ++pos;  // '&'
-    std::size_t semi = in.find(';', pos);
-    if (semi == std::string_view::npos || semi - pos > 10) {
-      return fail(begin, "unterminated or unknown entity reference");
-    }
-    std::string_view ref = in.substr(pos, semi - pos);
-    pos = semi + 1;
-    if (ref == "lt") { arena_.push_back('<'); return true; }
-    if (ref == "gt") { arena_.push_back('>'); return true; }
-    if (ref == "amp") { arena_.push_back('&'); return true; }
-    if (ref == "quot") { arena_.push_back('"'); return true; }
-    if (ref == "apos") { arena_.push_back('\''); return true; }
-    if (ref.size() >= 2 && ref[0] == '#') {
-      std::uint32_t cp = 0;
-      const bool hex = ref[1] == 'x';
-      std::string_view digits = ref.substr(hex ? 2 : 1);
-      if (digits.empty() || digits.size() > 7) return fail(begin, "malformed character reference");
-      for (char c : digits) {
-        std::uint32_t d;
-        if (c >= '0' && c <= '9') d = static_cast<std::uint32_t>(c - '0');
-        else if (hex && c >= 'a' && c <= 'f') d = static_cast<std::uint32_t>(c - 'a' + 10);
-        else if (hex && c >= 'A' && c <= 'F') d = static_cast<std::uint32_t>(c - 'A' + 10);
-        else return fail(begin, "malformed character reference");
-        cp = cp * (hex ? 16u : 10u) + d;
-      }
-      if (cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF) ||
-          (cp < 0x20 && cp != 0x9 && cp != 0xA && cp != 0xD) || cp == 0x7F) {
-        return fail(begin, "character reference to a forbidden code point");
-      }
-      append_utf8(arena_, cp);
-      return true;
-    }
-    return fail(begin, "unknown entity '&" + std::string(ref) + ";' (no DTD entities are supported)");
-  };
-
-  // Skips white space and comments. Returns false on a malformed comment.
-  auto skip_misc = [&]() -> bool {
-    for (;;) {
-      while (pos < n && is_space(at(pos))) ++pos;
-      if (starts(pos, "<!--")) {
-        std::size_t end = in.find("-->", pos + 4);
-        if (end == std::string_view::npos) return fail(pos, "truncated: unterminated comment");
-        pos = end + 3;
-        continue;
-      }
-      return true;
-    }
-  };
-
-  // Byte order mark and XML declaration.
-  if (starts(pos, "\xEF\xBB\xBF")) pos += 3;
-  if (starts(pos, "<?xml")) {
-    std::size_t end = in.find("?>", pos);
-    if (end == std::string_view::npos) return fail(pos, "truncated: unterminated XML declaration");
-    for (std::size_t i = pos; i < end; ++i) {
-      if (is_forbidden(at(i))) return fail(i, "forbidden " + describe_byte(at(i)) + " in XML declaration");
-    }
-    pos = end + 2;
-  }
-  if (!skip_misc()) return false;
-  if (pos >= n) return fail(pos, "no root element");
-  if (at(pos) != '<') return fail(pos, "expected the root element, found " + describe_byte(at(pos)));
-
-  int open = -1;  // innermost open element
-  std::size_t open_count = 0;
-  // Per open element we need its last child to append siblings; keep it in a small stack.
-  std::vector<int> last_child_stack;
-  last_child_stack.reserve(static_cast<std::size_t>(limits.max_depth) + 1);
-  bool root_closed = false;
-
-  while (pos < n) {
-    if (root_closed) break;
-    const unsigned char c = at(pos);
-    if (c == '<') {
-      if (starts(pos, "<!--")) {
-        std::size_t end = in.find("-->", pos + 4);
-        if (end == std::string_view::npos) return fail(pos, "truncated: unterminated comment");
-        pos = end + 3;
-        continue;
-      }
-      if (starts(pos, "<![CDATA[")) {
-        if (open < 0) return fail(pos, "CDATA outside the root element");
-        const std::size_t begin = pos;
-        std::size_t end = in.find("]]>", pos + 9);
-        if (end == std::string_view::npos) return fail(pos, "truncated: unterminated CDATA section");
-        std::string_view raw = in.substr(pos + 9, end - pos - 9);
-        for (std::size_t i = 0; i < raw.size(); ++i) {
-          if (is_forbidden(static_cast<unsigned char>(raw[i]))) {
-            return fail(pos + 9 + i, "forbidden " + describe_byte(static_cast<unsigned char>(raw[i])) + " in CDATA");
-          }
-        }
-        pos = end + 3;
-        XmlElement& e = elements_[static_cast<std::size_t>(open)];
-        if (!raw.empty()) {
-          if (!e.text.empty()) return fail(begin, "mixed content: <" + std::string(e.name) + "> has more than one text run");
-          if (raw.size() > limits.max_value_bytes) return fail(begin, "text longer than " + std::to_string(limits.max_value_bytes) + " bytes");
-          e.text = store(raw);
-        }
-        continue;
-      }
-      if (starts(pos, "<!")) return fail(pos, "DOCTYPE and other declarations are not accepted");
-      if (starts(pos, "<?")) return fail(pos, "processing instructions are not accepted here");
-      if (starts(pos, "</")) {
-        const std::size_t begin = pos;
-        pos += 2;
-        // End-tag names are compared against the input and need no storage.
-        const std::size_t name_begin = pos;
-        if (pos >= n) return fail(pos, "truncated: expected end tag name");
-        if (!is_name_start(at(pos))) return fail(pos, "expected end tag name, found " + describe_byte(at(pos)));
-        while (pos < n && is_name_char(at(pos))) ++pos;
-        const std::string_view name = in.substr(name_begin, pos - name_begin);
-        while (pos < n && is_space(at(pos))) ++pos;
-        if (pos >= n) return fail(pos, "truncated: unterminated end tag </" + std::string(name));
-        if (at(pos) != '>') return fail(pos, "expected '>' in end tag, found " + describe_byte(at(pos)));
-        ++pos;
-        if (open < 0) return fail(begin, "end tag </" + std::string(name) + "> without a start tag");
-        const XmlElement& e = elements_[static_cast<std::size_t>(open)];
-        if (e.name != name) {
-          return fail(begin, "end tag </" + std::string(name) + "> does not match <" + std::string(e.name) + ">");
-        }
-        open = e.parent;
-        last_child_stack.pop_back();
-        --open_count;
-        if (open < 0) root_closed = true;
-        continue;
-      }
-      // Start tag.
-      const std::size_t begin = pos;
-      if (open < 0 && !elements_.empty()) return fail(pos, "more than one root element");
-      ++pos;
-      std::string_view name;
-      if (!read_name("element", name)) return false;
-      if (elements_.size() >= limits.max_elements) {
-        return fail(begin, "more than " + std::to_string(limits.max_elements) + " elements");
-      }
-      const int depth = open < 0 ? 1 : elements_[static_cast<std::size_t>(open)].depth + 1;
-      if (depth > limits.max_depth) {
-        return fail(begin, "nesting deeper than " + std::to_string(limits.max_depth) + " levels");
-      }
-      XmlElement e;
-      e.name = name;
-      e.parent = open;
-      e.depth = depth;
-      e.first_attribute = static_cast<std::uint32_t>(attributes_.size());
-      // Attributes.
-      bool self_closing = false;
-      for (;;) {
-        const std::size_t ws_begin = pos;
-        while (pos < n && is_space(at(pos))) ++pos;
-        if (pos >= n) return fail(pos, "truncated: unterminated start tag <" + std::string(name));
-        if (at(pos) == '>') { ++pos; break; }
-        if (at(pos) == '/') {
-          if (pos + 1 >= n) return fail(pos, "truncated: unterminated start tag <" + std::string(name));
-          if (at(pos + 1) != '>') return fail(pos + 1, "expected '>' after '/' in <" + std::string(name) + ">");
-          pos += 2;
-          self_closing = true;
-          break;
-        }
-        if (pos == ws_begin) {
-          return fail(pos, "expected white space, '>' or '/>' in <" + std::string(name) + ">, found " + describe_byte(at(pos)));
-        }
-        std::string_view attr_name;
-        if (!read_name("attribute", attr_name)) return false;
-        while (pos < n && is_space(at(pos))) ++pos;
-        if (pos >= n) return fail(pos, "truncated: attribute " + std::string(attr_name) + " without a value");
-        if (at(pos) != '=') return fail(pos, "expected '=' after attribute " + std::string(attr_name) + ", found " + describe_byte(at(pos)));
-        ++pos;
-        while (pos < n && is_space(at(pos))) ++pos;
-        if (pos >= n) return fail(pos, "truncated: attribute " + std::string(attr_name) + " without a value");
-        const unsigned char quote = at(pos);
-        if (quote != '"' && quote != '\'') return fail(pos, "attribute value of " + std::string(attr_name) + " must be quoted");
-        ++pos;
-        const std::size_t value_begin = arena_.size();
-        const std::size_t raw_begin = pos;
-        for (;;) {
-          if (pos >= n) return fail(raw_begin, "truncated: unterminated value of attribute " + std::string(attr_name));
-          const unsigned char v = at(pos);
-          if (v == quote) { ++pos; break; }
-          if (v == '<') return fail(pos, "'<' in the value of attribute " + std::string(attr_name));
-          if (is_forbidden(v)) return fail(pos, "forbidden " + describe_byte(v) + " in the value of attribute " + std::string(attr_name));
-          if (v == '&') {
-            if (!read_reference()) return false;
-          } else {
-            arena_.push_back(static_cast<char>(v));
-            ++pos;
-          }
-          if (arena_.size() - value_begin > limits.max_value_bytes) {
-            return fail(raw_begin, "value of attribute " + std::string(attr_name) + " longer than " + std::to_string(limits.max_value_bytes) + " bytes");
-          }
-        }
-        std::string_view value(arena_.data() + value_begin, arena_.size() - value_begin);
-        for (std::uint32_t i = e.first_attribute; i < attributes_.size(); ++i) {
-          if (attributes_[i].name == attr_name) return fail(raw_begin, "duplicate attribute " + std::string(attr_name) + " in <" + std::string(name) + ">");
-        }
-        if (attributes_.size() - e.first_attribute >= limits.max_attributes_per_element) {
-          return fail(raw_begin, "more than " + std::to_string(limits.max_attributes_per_element) + " attributes in <" + std::string(name) + ">");
-        }
-        if (attributes_.size() >= limits.max_attributes) {
-          return fail(raw_begin, "more than " + std::to_string(limits.max_attributes) + " attributes");
-        }
-        attributes_.push_back(XmlAttribute{attr_name, value});
-      }
-      e.attribute_count = static_cast<std::uint32_t>(attributes_.size()) - e.first_attribute;
-      const int index = static_cast<int>(elements_.size());
-      elements_.push_back(e);
-      if (open >= 0) {
-        int& last = last_child_stack.back();
-        if (last < 0) elements_[static_cast<std::size_t>(open)].first_child = index;
-        else elements_[static_cast<std::size_t>(last)].next_sibling = index;
-        last = index;
-      }
-      if (self_closing) {
-        if (open < 0) root_closed = true;
-      } else {
-        open = index;
-        last_child_stack.push_back(-1);
-        ++open_count;
-      }
-      continue;
-    }
-    // Character data.
-    if (open < 0) return fail(pos, "text outside the root element, found " + describe_byte(c));
-    const std::size_t text_begin = arena_.size();
-    const std::size_t raw_begin = pos;
-    while (pos < n && at(pos) != '<') {
-      const unsigned char v = at(pos);
-      if (is_forbidden(v)) return fail(pos, "forbidden " + describe_byte(v) + " in character data");
-      if (v == '&') {
-        if (!read_reference()) return false;
-      } else {
-        arena_.push_back(static_cast<char>(v));
-        ++pos;
-      }
-      if (arena_.size() - text_begin > limits.max_value_bytes) {
-        return fail(raw_begin, "text longer than " + std::to_string(limits.max_value_bytes) + " bytes");
-      }
-    }
-    std::string_view text(arena_.data() + text_begin, arena_.size() - text_begin);
-    std::size_t a = 0, b = text.size();
-    while (a < b && is_space(static_cast<unsigned char>(text[a]))) ++a;
-    while (b > a && is_space(static_cast<unsigned char>(text[b - 1]))) --b;
-    if (a == b) {
-      arena_.resize(text_begin);
-      continue;
-    }
-    XmlElement& e = elements_[static_cast<std::size_t>(open)];
-    if (!e.text.empty()) return fail(raw_begin, "mixed content: <" + std::string(e.name) + "> has more than one text run");
-    e.text = text.substr(a, b - a);
-  }
-  if (!root_closed) {
-    if (elements_.empty()) return fail(pos, "truncated: no complete root element");
-    return fail(pos, "truncated: " + std::to_string(open_count) + " element(s) still open, innermost <" +
-                         std::string(elements_[static_cast<std::size_t>(open)].name) + ">");
-  }
-  // Trailing misc: white space, comments, optional NUL padding.
-  for (;;) {
-    if (!skip_misc()) return false;
-    if (pos < n && at(pos) == 0 && limits.allow_trailing_nul) {
-      while (pos < n && at(pos) == 0) ++pos;
-      continue;
-    }
-    break;
-  }
-  if (pos < n) return fail(pos, "content after the root element, found " + describe_byte(at(pos)));
-  return true;
+  return Parser(*this, in, limits).run();
 }
 
 }  // namespace topspin::kuka::xml

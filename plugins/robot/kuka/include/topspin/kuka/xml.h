@@ -97,6 +97,8 @@ class XmlDocument {
   std::span<const XmlAttribute> attributes(int element) const;
 
  private:
+  class Parser;  // one pass over the input (xml.cpp)
+  friend class Parser;
   bool fail(std::size_t offset, std::string message);
 
   std::vector<XmlElement> elements_;
