@@ -30,7 +30,7 @@ const char* kMcapUsage = R"(usage: topspin mcap info FILE
        topspin mcap cat FILE [--topic TOPIC]...   (JSON lines; --topic repeatable, default: all)
 )";
 
-// "2026-12-25T01:30:57.123456789Z" for ns since the epoch.
+// "YYYY-MM-DDTHH:MM:SS.nnnnnnnnnZ" (UTC) for ns since the epoch.
 std::string utc_text(std::uint64_t ns) {
   const std::time_t secs = static_cast<std::time_t>(ns / 1'000'000'000ull);
   std::tm tm{};

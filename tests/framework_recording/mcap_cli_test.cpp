@@ -41,7 +41,7 @@ fs::path write_recording(const fs::path& file) {
   w.write_metadata("topspin.manifest", {{"seed", "1"}});
   const auto tick = w.add_packet_channel("tick.out", message_type<Scalar>());
   const auto ref = w.add_packet_channel("ref.events", message_type<Event>());
-  const std::uint64_t start = 1'766'620'800'000'000'000ull;  // 2025-12-25T00:00:00Z
+  const std::uint64_t start = 1'766'620'800'000'000'000ull;  // a midnight UTC, in ns since the epoch
   for (int i = 0; i < 30; ++i) {
     const Time t = Time::from_seconds(0.01 * i);
     w.write_packet(tick, make_packet(t, Scalar{0.5 * i, "tick"}), start + t.ns + 1000, start + t.ns);

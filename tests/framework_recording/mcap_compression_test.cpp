@@ -15,34 +15,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-void u16(std::string& o, std::uint16_t v) { for (int i = 0; i < 2; ++i) o.push_back(char((v >> (8 * i)) & 0xFF)); }
-void u32(std::string& o, std::uint32_t v) { for (int i = 0; i < 4; ++i) o.push_back(char((v >> (8 * i)) & 0xFF)); }
-void u64(std::string& o, std::uint64_t v) { for (int i = 0; i < 8; ++i) o.push_back(char((v >> (8 * i)) & 0xFF)); }
-void str(std::string& o, const std::string& s) {
-  u32(o, static_cast<std::uint32_t>(s.size()));
-  o += s;
-}
-std::string record(std::uint8_t op, const std::string& content) {
-  std::string o(1, char(op));
-  u64(o, content.size());
-  return o + content;
-}
-std::string magic() { return std::string(reinterpret_cast<const char*>(mcap::kMagic.data()), 8); }
-std::string header_record() {
-  std::string c;
-  str(c, "");
-  str(c, "another writer");
-  return record(0x01, c);
-}
-std::string unindexed_end() {
-  std::string de;
-  u32(de, 0);
-  std::string f;
-  u64(f, 0);
-  u64(f, 0);
-  u32(f, 0);
-  return record(0x0F, de) + record(0x02, f) + magic();
-}
 
 // Chunk records as another writer lays them out: a Schema, a Channel, then `n` Scalar messages
 // (log times 1000 + 10 i, one of them large enough to span several 64 KiB LZ4 blocks).
@@ -154,7 +126,7 @@ TEST(McapCompression, ReadsZstdFramesOfAnotherWriter) {
   const std::string records = foreign_records(6);
   const std::string z = zstd_two_frames(records);
   ASSERT_LT(z.size(), records.size() / 10);
-  const std::string f = magic() + header_record() +
+  const std::string f = magic() + header_record("another writer") +
                         chunk_record("zstd", z, records.size(), mcap::crc32(records), 1000, 1050) + unindexed_end();
   McapReader r = McapReader::from_bytes(f);
   expect_foreign_messages(r, 6);
@@ -170,14 +142,14 @@ TEST(McapCompression, ReadsLz4FramesOfAnotherWriter) {
   ASSERT_LT(l.size(), records.size() / 10);
   // CRC 0: "not computed", as the spec allows; the frame's own checksums still apply.
   const std::string f =
-      magic() + header_record() + chunk_record("lz4", l, records.size(), 0, 1000, 1050) + unindexed_end();
+      magic() + header_record("another writer") + chunk_record("lz4", l, records.size(), 0, 1000, 1050) + unindexed_end();
   McapReader r = McapReader::from_bytes(f);
   expect_foreign_messages(r, 6);
   EXPECT_EQ(r.chunks()[0].compression, "lz4");
   // A flipped byte inside the frame fails LZ4's content or block checksum, even without our CRC.
   std::string bad = l;
   bad[bad.size() / 2] ^= 0x01;
-  McapReader b = McapReader::from_bytes(magic() + header_record() +
+  McapReader b = McapReader::from_bytes(magic() + header_record("another writer") +
                                         chunk_record("lz4", bad, records.size(), 0, 1000, 1050) + unindexed_end());
   EXPECT_EQ(b.status(), McapReadStatus::kCorrupt);
   EXPECT_EQ(b.message_count(), 0u);
@@ -189,7 +161,7 @@ TEST(McapCompression, CrcMismatchOfACompressedChunkIsRefused) {
     SCOPED_TRACE(compression);
     const std::string stored = compression == "zstd" ? zstd_two_frames(records) : lz4_streamed_frame(records);
     const fs::path file = scratch_dir(compression) / "crc.mcap";
-    const std::string prefix = magic() + header_record();
+    const std::string prefix = magic() + header_record("another writer");
     write_file(file, prefix + chunk_record(compression, stored, records.size(), mcap::crc32(records) ^ 1u, 1000, 1030) +
                          unindexed_end());
     McapReader r = McapReader::open(file.string());
@@ -212,7 +184,7 @@ TEST(McapCompression, CrcMismatchOfACompressedChunkIsRefused) {
 TEST(McapCompression, DamagedTruncatedOrMisdeclaredChunksAreClearErrors) {
   const std::string records = foreign_records(4);
   const std::string good_chunk = chunk_record("", records, records.size(), mcap::crc32(records), 1000, 1030);
-  const std::string prefix = magic() + header_record() + good_chunk;  // one readable chunk first
+  const std::string prefix = magic() + header_record("another writer") + good_chunk;  // one readable chunk first
   struct Case {
     std::string name, compression, stored;
     std::uint64_t declared;

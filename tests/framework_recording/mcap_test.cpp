@@ -14,61 +14,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// ---- raw record building for hand-made files -------------------------------------------------
-void u16(std::string& o, std::uint16_t v) { for (int i = 0; i < 2; ++i) o.push_back(char((v >> (8 * i)) & 0xFF)); }
-void u32(std::string& o, std::uint32_t v) { for (int i = 0; i < 4; ++i) o.push_back(char((v >> (8 * i)) & 0xFF)); }
-void u64(std::string& o, std::uint64_t v) { for (int i = 0; i < 8; ++i) o.push_back(char((v >> (8 * i)) & 0xFF)); }
-void str(std::string& o, const std::string& s) {
-  u32(o, static_cast<std::uint32_t>(s.size()));
-  o += s;
-}
-std::string record(std::uint8_t op, const std::string& content) {
-  std::string o(1, char(op));
-  u64(o, content.size());
-  return o + content;
-}
-std::string magic() { return std::string(reinterpret_cast<const char*>(mcap::kMagic.data()), 8); }
-std::string header_record() {
-  std::string c;
-  str(c, "");
-  str(c, "hand-made");
-  return record(0x01, c);
-}
-std::string schema_record(std::uint16_t id, const std::string& name, const std::string& data) {
-  std::string c;
-  u16(c, id);
-  str(c, name);
-  str(c, "jsonschema");
-  str(c, data);
-  return record(0x03, c);
-}
-std::string channel_record(std::uint16_t id, std::uint16_t schema, const std::string& topic) {
-  std::string c;
-  u16(c, id);
-  u16(c, schema);
-  str(c, topic);
-  str(c, "json");
-  u32(c, 0);  // empty metadata map
-  return record(0x04, c);
-}
-std::string message_record(std::uint16_t channel, std::uint32_t seq, std::uint64_t t, const std::string& data) {
-  std::string c;
-  u16(c, channel);
-  u32(c, seq);
-  u64(c, t);
-  u64(c, t);
-  return record(0x05, c + data);
-}
-// Data End (CRC 0: not computed) + Footer without summary + magic.
-std::string unindexed_end() {
-  std::string de;
-  u32(de, 0);
-  std::string f;
-  u64(f, 0);
-  u64(f, 0);
-  u32(f, 0);
-  return record(0x0F, de) + record(0x02, f) + magic();
-}
 
 std::uint64_t rd64(const std::string& b, std::size_t at) {
   std::uint64_t v = 0;
