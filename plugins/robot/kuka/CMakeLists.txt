@@ -12,6 +12,7 @@ add_library(topspin_kuka_lib STATIC
   src/setpoint_guard.cpp
   src/rsi_client.cpp
   src/ptp_motion.cpp
+  src/ptp_program.cpp
   src/joint_follower.cpp
   src/eki_protocol.cpp
   src/kuka_sim.cpp

@@ -15,7 +15,7 @@
 #include "cartesian_correction.h"
 #include "topspin/kuka/eki_protocol.h"
 #include "topspin/kuka/net.h"
-#include "topspin/kuka/ptp_motion.h"
+#include "topspin/kuka/ptp_program.h"
 #include "topspin/kuka/realtime.h"
 
 namespace topspin::kuka {
@@ -223,15 +223,6 @@ struct PendingMessage {
   EkiCommand command;
 };
 
-struct QueuedTarget {
-  JointVector q;
-  bool approximate;
-  double vel;  // fraction
-  double acc;
-  std::uint64_t seq;
-  bool last_of_message;
-};
-
 // The RSI loop's state between cycles (controller thread, or the caller of step()).
 struct RsiLoop {
   std::unique_ptr<RsiCodec> codec;
@@ -258,16 +249,10 @@ struct EkiLoop {
   std::int64_t latency_ns = 0;
   std::int64_t state_period_ns = 0;
   std::deque<PendingMessage> buffer;
-  std::deque<QueuedTarget> local;           // targets of the message the program's FOR loop is executing
-  std::optional<QueuedTarget> planned;      // next motion prepared by the advance run
-  std::optional<QueuedTarget> current_target;
-  PtpMotion motion;
-  bool moving = false;
-  bool blend_window_missed = false;
-  std::int64_t motion_start_ns = 0;
+  std::optional<PtpProgram> program;        // the KRL program's motions (ptp_program.h)
   std::int64_t next_state_ns = 0;
   bool state_grid_set = false;
-  std::uint64_t last_seq = 0, done_seq = 0, blends = 0;
+  std::uint64_t last_seq = 0;
   std::array<char, 4096> rx{};
   std::string message, out;
 };
@@ -338,7 +323,6 @@ struct KrC4Simulator::Impl {
   void eki_protocol_error(const std::string& m, bool fatal);
   void eki_accept_message(std::string_view text, std::int64_t now);
   std::optional<JointVector> eki_to_joints(const EkiTarget& t, const JointVector& near);
-  void eki_start_motion(const QueuedTarget& tgt, const JointVector& q0, const JointVector& v0, std::int64_t now);
   void eki_read_network(std::int64_t now);  // internal clock: whatever arrived
   void eki_cycle(std::uint64_t k, std::int64_t now);
 };
@@ -426,6 +410,13 @@ void KrC4Simulator::Impl::init() {
     eki.framer = std::make_unique<XmlStreamFramer>(eo.max_message_bytes);
     eki.latency_ns = static_cast<std::int64_t>(eo.read_latency_s * 1e9);
     eki.state_period_ns = static_cast<std::int64_t>(eo.state_period_s * 1e9);
+    PtpProgramOptions po;
+    po.limits = options.limits;
+    po.approximation_fraction = eo.approximation_fraction;
+    po.velocity_override = eo.velocity_override;
+    po.acceleration_override = eo.acceleration_override;
+    eki.program.emplace(po);
+    eki.program->reset(q_cmd);
   }
 }
 
@@ -692,20 +683,6 @@ std::optional<JointVector> KrC4Simulator::Impl::eki_to_joints(const EkiTarget& t
   return ik.q;
 }
 
-void KrC4Simulator::Impl::eki_start_motion(const QueuedTarget& tgt, const JointVector& q0, const JointVector& v0, std::int64_t now) {
-  const EkiSimOptions& eo = options.eki;
-  JointVector vmax = options.limits.velocity_max * tgt.vel * eo.velocity_override;
-  const JointVector amax = options.limits.acceleration_max * tgt.acc * eo.acceleration_override;
-  for (int i = 0; i < 6; ++i) vmax[i] = std::max(vmax[i], std::min(std::abs(v0[i]), options.limits.velocity_max[i]));
-  eki.motion = PtpMotion::plan(q0, v0, tgt.q, vmax, amax);
-  eki.motion_start_ns = now;
-  eki.moving = true;
-  eki.blend_window_missed = false;
-  eki.current_target = tgt;
-  std::lock_guard<std::mutex> lock(mutex);
-  ++report.eki_motions;
-}
-
 void KrC4Simulator::Impl::eki_read_network(std::int64_t now) {
   if (options.eki.transport == EkiTransport::kTcp) {
     if (!eki_stream.is_open()) {
@@ -764,95 +741,59 @@ void KrC4Simulator::Impl::eki_cycle(std::uint64_t k, std::int64_t now) {
   const EkiSimOptions& eo = options.eki;
   JointVector q = q_cmd;
   if (!stopped) {
-    // Advance run: prepare the next motion as soon as a target is known.
-    if (!eki.planned) {
-      if (eki.local.empty()) {
-        // The program reads the newest visible message; older ones are superseded.
-        std::optional<EkiCommand> newest;
-        while (!eki.buffer.empty() && eki.buffer.front().visible_ns <= now) {
-          if (newest) {
-            std::lock_guard<std::mutex> lock(mutex);
-            ++report.eki_skipped_messages;
-          }
-          newest = std::move(eki.buffer.front().command);
-          eki.buffer.pop_front();
-        }
+    PtpProgram& program = *eki.program;
+    if (program.wants_command()) {
+      // The program reads the newest visible message; older ones are superseded.
+      std::optional<EkiCommand> newest;
+      while (!eki.buffer.empty() && eki.buffer.front().visible_ns <= now) {
         if (newest) {
-          eki.last_seq = newest->seq;
-          JointVector near = eki.moving ? eki.motion.target() : q_cmd;
-          for (std::size_t i = 0; i < newest->targets.size(); ++i) {
-            const EkiTarget& t = newest->targets[i];
-            std::optional<JointVector> qt = eki_to_joints(t, near);
-            bool within = qt.has_value();
-            if (qt) {
-              for (int j = 0; j < 6; ++j) within = within && (*qt)[j] >= options.limits.position_min[j] && (*qt)[j] <= options.limits.position_max[j];
-            }
-            if (!within) {
-              std::vector<Violation> v(1);
-              v[0].cycle = k;
-              v[0].time_s = time_s;
-              v[0].kind = qt ? ViolationKind::kPositionLimit : ViolationKind::kUnreachable;
-              v[0].message = format("KRL program stopped: target T%zu of command %llu is %s", i + 1,
-                                    static_cast<unsigned long long>(newest->seq), qt ? "beyond the software limit switches" : "not reachable");
-              record(v);
-              eki.local.clear();
-              break;
-            }
-            eki.local.push_back(QueuedTarget{*qt, t.approximate, t.velocity_percent / 100.0, t.acceleration_percent / 100.0,
-                                           newest->seq, i + 1 == newest->targets.size()});
-            near = *qt;
-          }
+          std::lock_guard<std::mutex> lock(mutex);
+          ++report.eki_skipped_messages;
         }
+        newest = std::move(eki.buffer.front().command);
+        eki.buffer.pop_front();
       }
-      if (!eki.local.empty() && !stopped) {
-        eki.planned = eki.local.front();
-        eki.local.pop_front();
+      if (newest) {
+        eki.last_seq = newest->seq;
+        JointVector near = program.ik_seed();
+        std::vector<PtpProgramTarget> targets;
+        for (std::size_t i = 0; i < newest->targets.size(); ++i) {
+          const EkiTarget& t = newest->targets[i];
+          std::optional<JointVector> qt = eki_to_joints(t, near);
+          bool within = qt.has_value();
+          if (qt) {
+            for (int j = 0; j < 6; ++j) within = within && (*qt)[j] >= options.limits.position_min[j] && (*qt)[j] <= options.limits.position_max[j];
+          }
+          if (!within) {
+            std::vector<Violation> v(1);
+            v[0].cycle = k;
+            v[0].time_s = time_s;
+            v[0].kind = qt ? ViolationKind::kPositionLimit : ViolationKind::kUnreachable;
+            v[0].message = format("KRL program stopped: target T%zu of command %llu is %s", i + 1,
+                                  static_cast<unsigned long long>(newest->seq), qt ? "beyond the software limit switches" : "not reachable");
+            record(v);
+            targets.clear();
+            break;
+          }
+          targets.push_back(PtpProgramTarget{*qt, t.approximate, t.velocity_percent / 100.0, t.acceleration_percent / 100.0,
+                                             newest->seq, i + 1 == newest->targets.size()});
+          near = *qt;
+        }
+        if (!stopped) program.load(targets);
       }
     }
-    // Main run.
     if (!stopped) {
-      if (eki.moving) {
-        const double elapsed = static_cast<double>(now - eki.motion_start_ns) * 1e-9;
-        const double progress = eki.motion.progress(elapsed);
-        const bool at_approx = eki.current_target->approximate && progress >= eo.approximation_fraction;
-        if (at_approx && eki.planned && !eki.blend_window_missed) {
-          JointVector qn, vn;
-          eki.motion.evaluate(elapsed, qn, vn);
-          // Blending past the final target of a command counts as reaching it (the KRL
-          // program's TRIGGER fires on the approximation contour).
-          if (eki.current_target->last_of_message) eki.done_seq = eki.current_target->seq;
-          const QueuedTarget next = *eki.planned;
-          eki.planned.reset();
-          eki_start_motion(next, qn, vn, now);
-          ++eki.blends;
-          std::lock_guard<std::mutex> lock(mutex);
-          report.eki_blends = eki.blends;
-        } else {
-          if (at_approx && !eki.planned) eki.blend_window_missed = true;  // executed exactly from here on
-          if (elapsed >= eki.motion.duration()) {
-            eki.moving = false;
-            q = eki.motion.target();  // exact stop at the target
-            if (eki.current_target->last_of_message) eki.done_seq = eki.current_target->seq;
-          }
-        }
-      }
-      if (!eki.moving && eki.planned) {
-        const QueuedTarget next = *eki.planned;
-        eki.planned.reset();
-        eki_start_motion(next, q, JointVector::Zero(), now);
-      }
-      if (eki.moving) {
-        JointVector qn, vn;
-        eki.motion.evaluate(static_cast<double>(now - eki.motion_start_ns) * 1e-9, qn, vn);
-        q = qn;
-      }
+      q = program.cycle(now);
+      std::lock_guard<std::mutex> lock(mutex);
+      report.eki_motions = program.motions();
+      report.eki_blends = program.blends();
     }
   }
   step_axes(q, 0);
   {
     std::lock_guard<std::mutex> lock(mutex);
     report.eki_last_seq = eki.last_seq;
-    report.eki_done_seq = eki.done_seq;
+    report.eki_done_seq = eki.program->done_seq();
   }
 
   // Robot state to the PC. External clock: on the grid n * state_period of the caller's clock.
@@ -864,9 +805,9 @@ void KrC4Simulator::Impl::eki_cycle(std::uint64_t k, std::int64_t now) {
     eki.next_state_ns = options.clock == SimClock::kExternal ? eki.next_state_ns + eki.state_period_ns : now + eki.state_period_ns;
     EkiRobotState st;
     st.seq = eki.last_seq;
-    st.done = eki.done_seq;
-    st.moving = eki.moving && !stopped;
-    st.blends = eki.blends;
+    st.done = eki.program->done_seq();
+    st.moving = eki.program->moving() && !stopped;
+    st.blends = eki.program->blends();
     st.axis_act = joints_to_wire(follower.position(), options.axis_convention);
     if (options.model) st.pos_act = detail::flange_pose_to_wire(options.model->flange_in_base(follower.position()));
     eki.out.clear();
