@@ -196,7 +196,27 @@ struct RsiClient::Impl {
   void vevent(RsiEventKind kind, std::uint64_t ipoc, const GuardCheck* check, const char* fmt, va_list args);
 
   void run();
+  // One datagram: the steps below in order (see handle()).
   void handle(std::size_t size, const net::SocketAddress& from, std::int64_t arrival, std::int64_t wake);
+  // The sender filter: the configured controller, else the peer that owns the session.
+  bool accept_sender(const net::SocketAddress& from);
+  bool parse_datagram(std::size_t size, const net::SocketAddress& from, RsiRobotState& s);
+  // A first datagram (or one after the session timeout): the start pose and a fresh history.
+  bool start_session(const RsiRobotState& s, const net::SocketAddress& from);
+  // Within a session: IPOC order and gaps, and the late replies the controller counted.
+  bool check_sequence(const RsiRobotState& s, std::int64_t& late_now);
+  // A correction the controller held (late reply) re-bases the guard on what it applied.
+  void rebase_on_held_correction(const RsiRobotState& s, std::int64_t late_now);
+  // The submitted segment's point for this IPOC, if there is one.
+  bool setpoint_for(std::uint64_t ipoc, JointVector& cmd);
+  // A joint command as the wire correction (`values`), the command the controller will apply in
+  // wire units (returned) and in radians (`effective`).
+  Wire6 correction_for(const JointVector& q, Wire6& values, JointVector& effective);
+  // The setpoint if the guard accepts it, else the brake (hold); commits it to the history.
+  void choose_command(const RsiRobotState& s, RsiCorrection& corr);
+  bool send_reply(const RsiCorrection& corr, std::uint64_t ipoc, const net::SocketAddress& to);
+  // Arrival -> send and wake-up -> send into the histograms; stalls and replies over budget.
+  void record_reply_time(std::uint64_t ipoc, std::int64_t arrival, std::int64_t wake);
   void publish(const RsiRobotState& s, std::int64_t arrival);
   // The command sent k cycles ago (0: the last); k < history_count.
   const JointVector& history_at(std::size_t k) const {
@@ -347,93 +367,128 @@ void RsiClient::Impl::run() {
   }
 }
 
+// One datagram, in the order the reply depends on: who sent it, what it says, where it stands in
+// the session, what the controller applied, the command for this cycle, the reply and its timing.
+// Every step that refuses the datagram counts and logs why and returns false: it is not answered.
 void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, std::int64_t arrival, std::int64_t wake) {
-  // Sender filter.
-  if (has_expected) {
-    if (!from.same_host(expected) || (options.controller_port != 0 && from.port() != options.controller_port)) {
-      unknown_sender.fetch_add(1, std::memory_order_relaxed);
-      event(RsiEventKind::kUnknownSender, 0, "datagram from %s refused: expected %s", from.to_string().c_str(), expected.to_string().c_str());
-      return;
-    }
-  } else if (peer_locked && session_active && !(from == peer)) {
-    unknown_sender.fetch_add(1, std::memory_order_relaxed);
-    event(RsiEventKind::kUnknownSender, 0, "datagram from %s refused: the session belongs to %s", from.to_string().c_str(), peer.to_string().c_str());
-    return;
-  }
-
+  if (!accept_sender(from)) return;
   RsiRobotState s;
-  std::int64_t late_now = 0;  // late replies the controller counted since the previous datagram
-  RsiResult pr = codec.parse_rob(std::string_view(rx.data(), size), s);
-  if (!pr.ok()) {
-    malformed.fetch_add(1, std::memory_order_relaxed);
-    event(RsiEventKind::kMalformedDatagram, 0, "from %s: %s", from.to_string().c_str(), pr.message.c_str());
-    return;
-  }
+  if (!parse_datagram(size, from, s)) return;
 
+  std::int64_t late_now = 0;  // late replies the controller counted since the previous datagram
   const std::int64_t session_timeout_ns = static_cast<std::int64_t>(options.session_timeout_s * 1e9);
   if (!session_active || arrival - last_rx_ns > session_timeout_ns) {
-    if (!(s.present & (kRobASPos | kRobAIPos))) {
-      malformed.fetch_add(1, std::memory_order_relaxed);
-      event(RsiEventKind::kMalformedDatagram, s.ipoc, "cannot start a session without <ASPos> or <AIPos>");
-      return;
-    }
-    // Without <ASPos> the start pose is the measured one: the robot stands when RSI starts, so
-    // the two differ by the drives' standstill error only.
-    const Wire6 start_wire = (s.present & kRobASPos) ? s.aspos : s.aipos;
-    session_active = true;
-    ++session;
-    sessions.fetch_add(1, std::memory_order_relaxed);
-    cycle = 0;
-    first_ipoc = s.ipoc;
-    last_delay = s.delay;
-    peer = from;
-    peer_locked = true;
-    start = wire_to_joints(start_wire, options.axis_convention);
-    start_axis = start_wire;
-    start_cart = s.rsol;
-    guard.reset(start);
-    last_wire = options.protocol.correction_space == CorrectionSpace::kAxis ? start_wire : s.rsol;
-    prev_wire = last_wire;
-    holding = false;
-    refused_in_hold = 0;
-    history_count = history_head = 0;
-    tracking = AsposTracking::kUndecided;
-    tracking_pub.store(0, std::memory_order_relaxed);
-    tracking_lag_pub.store(-1, std::memory_order_relaxed);
-    residual_max_pub.store(0, std::memory_order_relaxed);
-    aspos_agree = aspos_disagree_run = 0;
-    lag_votes.fill(0);
-    tracking_lag = -1;
-    residual_max_rad = 0;
-    event(RsiEventKind::kSessionStarted, s.ipoc, "session %llu with %s, start pose (%s) A1..A6 = %.4f %.4f %.4f %.4f %.4f %.4f deg",
-          static_cast<unsigned long long>(session), from.to_string().c_str(), (s.present & kRobASPos) ? "ASPos" : "AIPos",
-          start_wire[0], start_wire[1], start_wire[2], start_wire[3], start_wire[4], start_wire[5]);
-  } else {
-    if (s.ipoc <= last_ipoc) {
-      ipoc_bad.fetch_add(1, std::memory_order_relaxed);
-      event(RsiEventKind::kIpocNotIncreasing, s.ipoc, "IPOC %llu after %llu: not answered",
-            static_cast<unsigned long long>(s.ipoc), static_cast<unsigned long long>(last_ipoc));
-      return;
-    }
-    if (s.ipoc != last_ipoc + options.ipoc_increment) {
-      const std::uint64_t skipped = (s.ipoc - last_ipoc) / options.ipoc_increment - 1;
-      ipoc_gaps.fetch_add(skipped, std::memory_order_relaxed);
-      event(RsiEventKind::kIpocGap, s.ipoc, "IPOC jumped from %llu to %llu (%llu cycles without datagram)",
-            static_cast<unsigned long long>(last_ipoc), static_cast<unsigned long long>(s.ipoc), static_cast<unsigned long long>(skipped));
-    }
-    if (s.delay > last_delay) {
-      late_now = s.delay - last_delay;
-      missed.fetch_add(static_cast<std::uint64_t>(s.delay - last_delay), std::memory_order_relaxed);
-      event(RsiEventKind::kControllerReportedLate, s.ipoc, "controller reports %lld late replies (was %lld)",
-            static_cast<long long>(s.delay), static_cast<long long>(last_delay));
-      last_delay = s.delay;
-    }
+    if (!start_session(s, from)) return;
+  } else if (!check_sequence(s, late_now)) {
+    return;
   }
   last_ipoc = s.ipoc;
   last_rx_ns = arrival;
 
-  if (cycle > 0) check_aspos(s);
+  if (cycle > 0) {
+    check_aspos(s);
+    rebase_on_held_correction(s, late_now);
+  }
 
+  RsiCorrection corr;
+  corr.ipoc = s.ipoc;
+  choose_command(s, corr);
+  if (!send_reply(corr, s.ipoc, from)) return;
+  record_reply_time(s.ipoc, arrival, wake);
+  ++cycle;
+  cycles.fetch_add(1, std::memory_order_relaxed);
+  publish(s, arrival);
+}
+
+bool RsiClient::Impl::accept_sender(const net::SocketAddress& from) {
+  if (has_expected) {
+    if (!from.same_host(expected) || (options.controller_port != 0 && from.port() != options.controller_port)) {
+      unknown_sender.fetch_add(1, std::memory_order_relaxed);
+      event(RsiEventKind::kUnknownSender, 0, "datagram from %s refused: expected %s", from.to_string().c_str(), expected.to_string().c_str());
+      return false;
+    }
+  } else if (peer_locked && session_active && !(from == peer)) {
+    unknown_sender.fetch_add(1, std::memory_order_relaxed);
+    event(RsiEventKind::kUnknownSender, 0, "datagram from %s refused: the session belongs to %s", from.to_string().c_str(), peer.to_string().c_str());
+    return false;
+  }
+  return true;
+}
+
+bool RsiClient::Impl::parse_datagram(std::size_t size, const net::SocketAddress& from, RsiRobotState& s) {
+  RsiResult pr = codec.parse_rob(std::string_view(rx.data(), size), s);
+  if (!pr.ok()) {
+    malformed.fetch_add(1, std::memory_order_relaxed);
+    event(RsiEventKind::kMalformedDatagram, 0, "from %s: %s", from.to_string().c_str(), pr.message.c_str());
+    return false;
+  }
+  return true;
+}
+
+bool RsiClient::Impl::start_session(const RsiRobotState& s, const net::SocketAddress& from) {
+  if (!(s.present & (kRobASPos | kRobAIPos))) {
+    malformed.fetch_add(1, std::memory_order_relaxed);
+    event(RsiEventKind::kMalformedDatagram, s.ipoc, "cannot start a session without <ASPos> or <AIPos>");
+    return false;
+  }
+  // Without <ASPos> the start pose is the measured one: the robot stands when RSI starts, so
+  // the two differ by the drives' standstill error only.
+  const Wire6 start_wire = (s.present & kRobASPos) ? s.aspos : s.aipos;
+  session_active = true;
+  ++session;
+  sessions.fetch_add(1, std::memory_order_relaxed);
+  cycle = 0;
+  first_ipoc = s.ipoc;
+  last_delay = s.delay;
+  peer = from;
+  peer_locked = true;
+  start = wire_to_joints(start_wire, options.axis_convention);
+  start_axis = start_wire;
+  start_cart = s.rsol;
+  guard.reset(start);
+  last_wire = options.protocol.correction_space == CorrectionSpace::kAxis ? start_wire : s.rsol;
+  prev_wire = last_wire;
+  holding = false;
+  refused_in_hold = 0;
+  history_count = history_head = 0;
+  tracking = AsposTracking::kUndecided;
+  tracking_pub.store(0, std::memory_order_relaxed);
+  tracking_lag_pub.store(-1, std::memory_order_relaxed);
+  residual_max_pub.store(0, std::memory_order_relaxed);
+  aspos_agree = aspos_disagree_run = 0;
+  lag_votes.fill(0);
+  tracking_lag = -1;
+  residual_max_rad = 0;
+  event(RsiEventKind::kSessionStarted, s.ipoc, "session %llu with %s, start pose (%s) A1..A6 = %.4f %.4f %.4f %.4f %.4f %.4f deg",
+        static_cast<unsigned long long>(session), from.to_string().c_str(), (s.present & kRobASPos) ? "ASPos" : "AIPos",
+        start_wire[0], start_wire[1], start_wire[2], start_wire[3], start_wire[4], start_wire[5]);
+  return true;
+}
+
+bool RsiClient::Impl::check_sequence(const RsiRobotState& s, std::int64_t& late_now) {
+  if (s.ipoc <= last_ipoc) {
+    ipoc_bad.fetch_add(1, std::memory_order_relaxed);
+    event(RsiEventKind::kIpocNotIncreasing, s.ipoc, "IPOC %llu after %llu: not answered",
+          static_cast<unsigned long long>(s.ipoc), static_cast<unsigned long long>(last_ipoc));
+    return false;
+  }
+  if (s.ipoc != last_ipoc + options.ipoc_increment) {
+    const std::uint64_t skipped = (s.ipoc - last_ipoc) / options.ipoc_increment - 1;
+    ipoc_gaps.fetch_add(skipped, std::memory_order_relaxed);
+    event(RsiEventKind::kIpocGap, s.ipoc, "IPOC jumped from %llu to %llu (%llu cycles without datagram)",
+          static_cast<unsigned long long>(last_ipoc), static_cast<unsigned long long>(s.ipoc), static_cast<unsigned long long>(skipped));
+  }
+  if (s.delay > last_delay) {
+    late_now = s.delay - last_delay;
+    missed.fetch_add(static_cast<std::uint64_t>(s.delay - last_delay), std::memory_order_relaxed);
+    event(RsiEventKind::kControllerReportedLate, s.ipoc, "controller reports %lld late replies (was %lld)",
+          static_cast<long long>(s.delay), static_cast<long long>(last_delay));
+    last_delay = s.delay;
+  }
+  return true;
+}
+
+void RsiClient::Impl::rebase_on_held_correction(const RsiRobotState& s, std::int64_t late_now) {
   // What the controller applied. After a late (or lost) reply it held the previous correction
   // for a cycle (HOLDON): <ASPos> is then an older command than the one sent last, and the
   // dynamic checks of the next command (and the brake) must start from the controller's real
@@ -441,7 +496,7 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
   // <ASPos> known to report the applied command without lag says that: a frozen one equals the
   // previous command whenever the robot starts from the start pose.
   const bool aspos_reports_applied = (s.present & kRobASPos) && tracking == AsposTracking::kTracking && tracking_lag == 0;
-  if (aspos_reports_applied && cycle > 0) {
+  if (aspos_reports_applied) {
     const JointVector applied_now = wire_to_joints(s.aspos, options.axis_convention);
     const double tol = 4 * guard.options().quantization_rad + 1e-6 + 2 * residual_max_rad;
     auto near = [&](const JointVector& q) { return (applied_now - q).cwiseAbs().maxCoeff() <= tol; };
@@ -458,7 +513,7 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
       // The segment's next point is checked against this history: accepted when the controller
       // can follow it (slow motion), else refused and the robot brakes from what was applied.
     }
-  } else if (late_now > 0 && cycle > 0) {
+  } else if (late_now > 0) {
     // Without an <ASPos> that reports the applied command (absent, frozen, lagging, undecided)
     // the controller's <Delay> says the same: the cycle that counted a late reply kept the
     // previous correction (HOLDON; a relative one added nothing). The checks continue from that
@@ -472,8 +527,9 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
           "the command sent before the last one",
           static_cast<long long>(late_now), late_now == 1 ? "y" : "ies", static_cast<long long>(s.delay));
   }
+}
 
-  // The command for this cycle.
+bool RsiClient::Impl::setpoint_for(std::uint64_t ipoc, JointVector& cmd) {
   // Never wait for a submitter in the middle of a write: keep the previous segment (it has
   // lookahead) and take the new one next cycle.
   if (segment_slot.version() != segment_version) {
@@ -483,46 +539,46 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
       segment_version = v;
     }
   }
-  bool have = false;
-  JointVector cmd;
-  if (segment.count > 0 && s.ipoc >= segment.first_ipoc) {
-    const std::uint64_t index = (s.ipoc - segment.first_ipoc) / options.ipoc_increment;
+  if (segment.count > 0 && ipoc >= segment.first_ipoc) {
+    const std::uint64_t index = (ipoc - segment.first_ipoc) / options.ipoc_increment;
     if (index < segment.count) {
       cmd = from_raw(segment.q[index]);
-      have = true;
+      return true;
     }
   }
+  return false;
+}
 
-  const bool axis = options.protocol.correction_space == CorrectionSpace::kAxis;
+Wire6 RsiClient::Impl::correction_for(const JointVector& q, Wire6& values, JointVector& effective) {
   const bool absolute = options.protocol.correction_mode == CorrectionMode::kAbsolute;
-  RsiCorrection corr;
-  corr.ipoc = s.ipoc;
-  // Turns a joint command into the wire correction, the command the controller will apply in
-  // wire units (`applied`) and in radians (`effective`).
   Wire6 applied{};
-  auto make = [&](const JointVector& q, Wire6& values, JointVector& effective) {
-    if (axis) {
-      const Wire6 wire = joints_to_wire(q, options.axis_convention);
-      const Wire6& base = absolute ? start_axis : last_wire;
-      for (std::size_t i = 0; i < 6; ++i) {
-        values[i] = codec.quantize(wire[i] - base[i]);
-        applied[i] = base[i] + values[i];
-      }
-      effective = wire_to_joints(applied, options.axis_convention);
-      return;
+  if (options.protocol.correction_space == CorrectionSpace::kAxis) {
+    const Wire6 wire = joints_to_wire(q, options.axis_convention);
+    const Wire6& base = absolute ? start_axis : last_wire;
+    for (std::size_t i = 0; i < 6; ++i) {
+      values[i] = codec.quantize(wire[i] - base[i]);
+      applied[i] = base[i] + values[i];
     }
-    const Wire6 pose = detail::flange_pose_to_wire(options.flange_in_base(q));
-    const Wire6& base = absolute ? start_cart : last_wire;
-    values = detail::cartesian_correction(base, pose);
-    for (double& v : values) v = codec.quantize(v);
-    applied = detail::apply_cartesian_correction(base, values);
-    effective = q;  // the controller maps `applied` back to this configuration (to the precision)
-  };
+    effective = wire_to_joints(applied, options.axis_convention);
+    return applied;
+  }
+  const Wire6 pose = detail::flange_pose_to_wire(options.flange_in_base(q));
+  const Wire6& base = absolute ? start_cart : last_wire;
+  values = detail::cartesian_correction(base, pose);
+  for (double& v : values) v = codec.quantize(v);
+  applied = detail::apply_cartesian_correction(base, values);
+  effective = q;  // the controller maps `applied` back to this configuration (to the precision)
+  return applied;
+}
 
+void RsiClient::Impl::choose_command(const RsiRobotState& s, RsiCorrection& corr) {
+  JointVector cmd;
+  const bool have = setpoint_for(s.ipoc, cmd);
+  Wire6 applied{};
   JointVector effective = guard.last();
   bool refused = false;
   if (have) {
-    make(cmd, corr.values, effective);
+    applied = correction_for(cmd, corr.values, effective);
     GuardCheck check = guard.check_transition(effective);
     if (check.ok()) check = guard.check_static(effective, /*with_collision=*/false);
     if (!check.ok()) {
@@ -540,7 +596,7 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
   const bool fallback = !have || refused;
   if (fallback) {
     const JointVector brake = guard.brake_command();
-    make(brake, corr.values, effective);
+    applied = correction_for(brake, corr.values, effective);
     held.fetch_add(1, std::memory_order_relaxed);
     if (!holding) {
       event(RsiEventKind::kHoldStarted, s.ipoc, have ? "holding after a refused command" : "holding: no setpoint for this cycle");
@@ -555,33 +611,36 @@ void RsiClient::Impl::handle(std::size_t size, const net::SocketAddress& from, s
   remember(effective);
   prev_wire = last_wire;
   last_wire = applied;
+}
 
+bool RsiClient::Impl::send_reply(const RsiCorrection& corr, std::uint64_t ipoc, const net::SocketAddress& to) {
   std::size_t n = 0;
   RsiResult er = codec.encode_sen(corr, tx, n);
   if (!er.ok()) {
-    event(RsiEventKind::kEncodeFailed, s.ipoc, "%s", er.message.c_str());
-    return;
+    event(RsiEventKind::kEncodeFailed, ipoc, "%s", er.message.c_str());
+    return false;
   }
-  if (!socket.send_to(std::span<const char>(tx.data(), n), from)) {
+  if (!socket.send_to(std::span<const char>(tx.data(), n), to)) {
     send_failures.fetch_add(1, std::memory_order_relaxed);
-    event(RsiEventKind::kSendFailed, s.ipoc, "sendto %s failed: %s", from.to_string().c_str(), std::strerror(errno));
-    return;
+    event(RsiEventKind::kSendFailed, ipoc, "sendto %s failed: %s", to.to_string().c_str(), std::strerror(errno));
+    return false;
   }
+  return true;
+}
+
+void RsiClient::Impl::record_reply_time(std::uint64_t ipoc, std::int64_t arrival, std::int64_t wake) {
   const std::int64_t sent_ns = monotonic_ns();
   hist.record_ns(sent_ns - arrival);
   processing_hist.record_ns(sent_ns - wake);
   // The reply build costs a few µs of CPU; a quarter cycle means the thread lost the CPU.
   if (sent_ns - wake > static_cast<std::int64_t>(options.guard.cycle_s * 1e9) / 4) {
     host_stalls.fetch_add(1, std::memory_order_relaxed);
-    event(RsiEventKind::kSchedulingStall, s.ipoc, "the reply took %.2f ms of wall time after the thread woke up",
+    event(RsiEventKind::kSchedulingStall, ipoc, "the reply took %.2f ms of wall time after the thread woke up",
           static_cast<double>(sent_ns - wake) / 1e6);
   }
   if (sent_ns - arrival > static_cast<std::int64_t>(options.reply_budget_s * 1e9)) {
-    event(RsiEventKind::kReplyOverBudget, s.ipoc, "reply took %.1f us", static_cast<double>(sent_ns - arrival) / 1e3);
+    event(RsiEventKind::kReplyOverBudget, ipoc, "reply took %.1f us", static_cast<double>(sent_ns - arrival) / 1e3);
   }
-  ++cycle;
-  cycles.fetch_add(1, std::memory_order_relaxed);
-  publish(s, arrival);
 }
 
 void RsiClient::Impl::publish(const RsiRobotState& s, std::int64_t arrival) {
