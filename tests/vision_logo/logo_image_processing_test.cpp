@@ -333,19 +333,25 @@ TEST(LogoImageProcessing, BadCropsAndCropsWithoutABallNeverThrowOrGiveNaN) {
   LogoImageProcessing ip(domain::BallLogo{}, LogoImageProcessingOptions{});
   const LogoResult empty = ip.process(cv::Mat(), {}, "camera overhead, frame 3");
   EXPECT_EQ(empty.status, LogoStatus::kBadCrop);
+  EXPECT_EQ(empty.crop_problem, CropProblem::kNoPixels);
+  // The message is for people: it starts with the caller's name of the crop.
   EXPECT_EQ(empty.message.rfind("camera overhead, frame 3: ", 0), 0u) << empty.message;
-  EXPECT_EQ(ip.process(cv::Mat(64, 64, CV_16UC3, cv::Scalar(0))).status, LogoStatus::kBadCrop);
-  EXPECT_EQ(ip.process(cv::Mat(64, 64, CV_8UC4, cv::Scalar(0))).status, LogoStatus::kBadCrop);
-  EXPECT_EQ(ip.process(cv::Mat(64, 64, CV_32FC1, cv::Scalar(0))).status, LogoStatus::kBadCrop);
-  const LogoResult tiny = ip.process(cv::Mat(8, 64, CV_8UC3, cv::Scalar(0)));
-  EXPECT_EQ(tiny.status, LogoStatus::kBadCrop);
-  EXPECT_NE(tiny.message.find("64x8"), std::string::npos) << tiny.message;
-  EXPECT_EQ(ip.process(cv::Mat(600, 600, CV_8UC3, cv::Scalar(0))).status, LogoStatus::kBadCrop);
-  // Table only, floor only, a white line: no ball.
+  for (const int type : {CV_16UC3, CV_8UC4, CV_32FC1}) {
+    const LogoResult r = ip.process(cv::Mat(64, 64, type, cv::Scalar(0)));
+    EXPECT_EQ(r.status, LogoStatus::kBadCrop) << type;
+    EXPECT_EQ(r.crop_problem, CropProblem::kPixelType) << r.message;
+  }
+  for (const cv::Size size : {cv::Size(64, 8), cv::Size(600, 600)}) {
+    const LogoResult r = ip.process(cv::Mat(size, CV_8UC3, cv::Scalar(0)));
+    EXPECT_EQ(r.status, LogoStatus::kBadCrop) << size;
+    EXPECT_EQ(r.crop_problem, CropProblem::kWrongSize) << r.message;
+  }
+  // Table only, floor only, a white line: no ball, which is no crop problem.
   for (const cv::Scalar bg : {cv::Scalar(110, 60, 30), cv::Scalar(40, 40, 40), cv::Scalar(250, 250, 250)}) {
     const LogoResult r = ip.process(cv::Mat(64, 64, CV_8UC3, bg), {}, "plain");
     EXPECT_EQ(r.status, LogoStatus::kNoBall) << r.message;
-    EXPECT_NE(r.message.find("plain: no ball"), std::string::npos) << r.message;
+    EXPECT_EQ(r.crop_problem, CropProblem::kNone) << r.message;
+    EXPECT_EQ(r.message.rfind("plain: ", 0), 0u) << r.message;
   }
   // Random pixels and random seeds (NaN, infinite, outside the crop): any status, finite output.
   std::mt19937 rng(5);
@@ -358,6 +364,7 @@ TEST(LogoImageProcessing, BadCropsAndCropsWithoutABallNeverThrowOrGiveNaN) {
     seed.center_px = Eigen::Vector2d(odd[rng() % 5], odd[rng() % 5]);
     seed.radius_px = odd[rng() % 5];
     const LogoResult r = ip.process(img, seed);
+    EXPECT_EQ(r.crop_problem != CropProblem::kNone, r.status == LogoStatus::kBadCrop) << r.message;
     EXPECT_TRUE(r.logo_view.allFinite());
     EXPECT_TRUE(std::isfinite(r.visibility) && r.visibility >= -1 && r.visibility <= 1);
     EXPECT_TRUE(r.ball_center_px.allFinite() && std::isfinite(r.ball_radius_px));

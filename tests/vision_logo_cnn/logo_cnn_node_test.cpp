@@ -184,22 +184,23 @@ TEST(LogoCnnNode, BadCropsAreReportedInOrderNamingCameraAndFrame) {
   const auto logo = from("logo", "cnn.logo");
   ASSERT_EQ(logo.size(), 6u);
   using S = msg::LogoObservation::Status;
-  const char* expect_note[6] = {"", "camera spin, frame 2: crop is 32x32", "camera spin, frame 3: encoding 'mono8'",
-                                "camera spin, frame 4: no pixel data", "camera spin, frame 5: pixel buffer", ""};
+  using P = msg::LogoObservation::CropProblem;
+  const P problem[6] = {P::kNone, P::kWrongSize, P::kUnsupportedEncoding, P::kNoPixels, P::kBufferTooSmall, P::kNone};
   for (std::size_t i = 0; i < 6; ++i) {
     const auto& o = logo[i]->as<msg::LogoObservation>();
     EXPECT_EQ(o.frame_sequence, static_cast<std::int64_t>(i + 1)) << "crop order";
     EXPECT_TRUE(std::isfinite(o.visibility));
     EXPECT_TRUE(o.logo_view.allFinite());
-    if (std::string(expect_note[i]).empty()) {
+    EXPECT_EQ(o.crop_problem, problem[i]) << i << ": " << o.note;
+    if (problem[i] == P::kNone) {
       EXPECT_NE(o.status, S::kBadCrop) << i;
     } else {
       EXPECT_EQ(o.status, S::kBadCrop) << i;
-      EXPECT_NE(o.note.find(expect_note[i]), std::string::npos) << o.note;
+      // The note is for people: it names the crop.
+      EXPECT_EQ(o.note.rfind("camera spin, frame " + std::to_string(i + 1) + ": ", 0), 0u) << o.note;
       EXPECT_EQ(o.visibility, -1.0);
     }
   }
-  EXPECT_NE(logo[1]->as<msg::LogoObservation>().note.find("takes 64x64"), std::string::npos);
   EXPECT_EQ(r.summary["cnn"]["bad_crops"], 4);
   EXPECT_EQ(r.summary["cnn"]["crops"], 6);
 }

@@ -247,13 +247,15 @@ edges:
   const auto obs = from("obs", "logo.logo");
   ASSERT_EQ(obs.size(), 5u);
   using S = msg::LogoObservation::Status;
+  using P = msg::LogoObservation::CropProblem;
   const S want[5] = {S::kBadCrop, S::kBadCrop, S::kBadCrop, S::kBadCrop, S::kNoBall};
-  const char* why[5] = {"rgb16", "too small", "step 10", "10x10", "no ball"};
+  const P problem[5] = {P::kUnsupportedEncoding, P::kBufferTooSmall, P::kStepTooShort, P::kWrongSize, P::kNone};
   for (int i = 0; i < 5; ++i) {
     const auto& o = obs[static_cast<std::size_t>(i)]->as<msg::LogoObservation>();
     EXPECT_EQ(o.status, want[i]) << i << ": " << o.note;
+    EXPECT_EQ(o.crop_problem, problem[i]) << i << ": " << o.note;
+    // The note is for people: it names the crop.
     EXPECT_NE(o.note.find("camera overhead, frame " + std::to_string(100 + i)), std::string::npos) << o.note;
-    EXPECT_NE(o.note.find(why[i]), std::string::npos) << o.note;
     EXPECT_TRUE(o.logo_view.allFinite());
     EXPECT_TRUE(std::isfinite(o.visibility));
     EXPECT_EQ(o.frame_sequence, 100 + i);

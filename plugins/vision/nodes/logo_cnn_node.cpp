@@ -7,8 +7,9 @@
 //                       order: status visible / not visible by the network's visibility score,
 //                       for a visible logo logo_view (view frame) and view_from_ball; camera,
 //                       frame, flight, table_from_view and the ball's crop centre and radius
-//                       copied from the crop; kBadCrop (with a note naming camera and frame) for
-//                       a crop of another size, encoding or without pixels
+//                       copied from the crop; kBadCrop (the problem in crop_problem, a note
+//                       naming camera and frame) for a crop of another size, encoding or
+//                       without pixels
 //             timing  : topspin.Scalar  per network pass: its wall time / the crops in it [s]
 //                       (label: node name), stamped as the pass's last crop
 //   params    model (the model file of `topspin spin-train`; refused at configure with the file
@@ -32,6 +33,7 @@
 #include <topspin/plugin.h>
 
 #include "topspin/logo_cnn/logo_cnn.h"
+#include "vision_node_util.h"
 
 namespace topspin::vision::nodes {
 namespace {
@@ -102,33 +104,36 @@ class LogoCnnNode final : public Node {
   struct Pending {
     msg::BallCrop crop;
     Time stamp;
-    std::string problem;  // empty: the network evaluates it
+    CropCheck check;  // ok: the network evaluates it
   };
 
-  // Empty if the crop can go through the network, else why not.
-  std::string check(const msg::BallCrop& c) const {
+  // Whether the crop can go through the network; else why not.
+  CropCheck check(const msg::BallCrop& c) const {
+    using P = msg::LogoObservation::CropProblem;
     const std::string size = std::to_string(input_size_) + "x" + std::to_string(input_size_);
-    if (c.encoding != "bgr8") return "encoding '" + c.encoding + "'; the logo CNN takes bgr8";
+    if (c.encoding != "bgr8") return {P::kUnsupportedEncoding, "encoding '" + c.encoding + "'; the logo CNN takes bgr8"};
     if (c.width != input_size_ || c.height != input_size_)
-      return "crop is " + std::to_string(c.width) + "x" + std::to_string(c.height) + "; the model " + model_path_ +
-             " takes " + size;
-    if (!c.data || c.data->empty()) return "no pixel data";
+      return {P::kWrongSize, "crop is " + std::to_string(c.width) + "x" + std::to_string(c.height) + "; the model " +
+                                 model_path_ + " takes " + size};
+    if (!c.data || c.data->empty()) return {P::kNoPixels, "no pixel data"};
     const std::int64_t row = static_cast<std::int64_t>(c.width) * 3;
-    if (c.step < row) return "step " + std::to_string(c.step) + " is shorter than a row (" + std::to_string(row) + " bytes)";
+    if (c.step < row)
+      return {P::kStepTooShort, "step " + std::to_string(c.step) + " is shorter than a row (" + std::to_string(row) + " bytes)"};
     const std::int64_t need = static_cast<std::int64_t>(c.step) * (c.height - 1) + row;
     if (static_cast<std::int64_t>(c.data->size()) < need)
-      return "pixel buffer of " + std::to_string(c.data->size()) + " bytes is too small (needs " + std::to_string(need) + ")";
+      return {P::kBufferTooSmall,
+              "pixel buffer of " + std::to_string(c.data->size()) + " bytes is too small (needs " + std::to_string(need) + ")"};
     return {};
   }
 
   void on_crop(NodeContext& ctx, const msg::BallCrop& c, Time stamp) {
     ++crops_;
     Pending p{c, stamp, check(c)};
-    if (!p.problem.empty() && queue_.empty()) {
+    if (!p.check.ok() && queue_.empty()) {
       publish_bad(ctx, p);
       return;
     }
-    const bool good = p.problem.empty();
+    const bool good = p.check.ok();
     queue_.push_back(std::move(p));
     if (good) ++queued_good_;
     if (queued_good_ >= max_batch_ || max_wait_.ns <= 0) {
@@ -143,11 +148,12 @@ class LogoCnnNode final : public Node {
 
   void publish_bad(NodeContext& ctx, const Pending& p) {
     ++bad_;
-    if (bad_ <= 20 || bad_ % 1000 == 0) ctx.log().warn("{}: bad crop: {} ({} so far)", crop_name(p.crop), p.problem, bad_);
+    if (bad_ <= 20 || bad_ % 1000 == 0) ctx.log().warn("{}: bad crop: {} ({} so far)", crop_name(p.crop), p.check.why, bad_);
     msg::LogoObservation o = observation_base(p.crop);
     o.status = msg::LogoObservation::Status::kBadCrop;
+    o.crop_problem = p.check.problem;
     o.visibility = -1;
-    o.note = crop_name(p.crop) + ": " + p.problem;
+    o.note = crop_name(p.crop) + ": " + p.check.why;
     ctx.publish(kLogo, p.stamp, std::move(o));
   }
 
@@ -172,7 +178,7 @@ class LogoCnnNode final : public Node {
     std::vector<cv::Mat> images;
     Time last_good;
     for (const Pending& p : batch) {
-      if (!p.problem.empty()) continue;
+      if (!p.check.ok()) continue;
       // Wraps the message's pixels without a copy; `batch` keeps the buffer alive.
       images.emplace_back(p.crop.height, p.crop.width, CV_8UC3, const_cast<std::uint8_t*>(p.crop.data->data()),
                           static_cast<std::size_t>(p.crop.step));
@@ -191,7 +197,7 @@ class LogoCnnNode final : public Node {
     }
     std::size_t k = 0;
     for (const Pending& p : batch) {
-      if (!p.problem.empty()) {
+      if (!p.check.ok()) {
         publish_bad(ctx, p);
         continue;
       }
@@ -200,6 +206,7 @@ class LogoCnnNode final : public Node {
       if (!pr.finite) {
         ++bad_;
         o.status = msg::LogoObservation::Status::kBadCrop;
+        o.crop_problem = msg::LogoObservation::CropProblem::kNonFiniteOutput;
         o.visibility = -1;
         o.note = crop_name(p.crop) + ": the network's output is not finite";
       } else if (pr.visibility > threshold_) {

@@ -16,8 +16,9 @@
 // Library: plugins/vision/logo/include/topspin/logo/logo_image_processing.h (the pipeline, our
 // reading of the paper's segment formulas, every option). Each camera id gets its own method
 // instance: the median reference is one camera's ball. A crop whose header does not match its
-// pixel buffer, of an unknown encoding or an unusable size gives status bad crop with a note
-// "camera overhead, frame 17: <problem>" and a warning (the first 20, then every 100th).
+// pixel buffer, of an unknown encoding or an unusable size gives status bad crop, the problem in
+// crop_problem, a note "camera overhead, frame 17: <problem>" and a warning (the first 20, then
+// every 100th).
 // Summary: crops, visible, not_visible, no_ball, bad_crops, time_ms_mean, time_ms_max.
 #include <chrono>
 #include <map>
@@ -48,19 +49,22 @@ std::string crop_name(const msg::BallCrop& c) {
          std::to_string(c.frame_sequence);
 }
 
-// Empty if the crop's header and buffer agree, else the problem.
-std::string check_crop(const msg::BallCrop& c) {
+// Whether the crop's header and buffer agree; else the problem.
+CropCheck check_crop(const msg::BallCrop& c) {
+  using P = msg::LogoObservation::CropProblem;
   const int ch = c.encoding == "bgr8" ? 3 : c.encoding == "mono8" ? 1 : 0;
-  if (ch == 0) return "unknown encoding '" + c.encoding + "' (expected bgr8 or mono8)";
-  if (!c.data || c.data->empty()) return "empty crop (no pixel data)";
+  if (ch == 0) return {P::kUnsupportedEncoding, "unknown encoding '" + c.encoding + "' (expected bgr8 or mono8)"};
+  if (!c.data || c.data->empty()) return {P::kNoPixels, "empty crop (no pixel data)"};
   if (c.width <= 0 || c.height <= 0 || c.width > 100000 || c.height > 100000)
-    return "bad size " + std::to_string(c.width) + "x" + std::to_string(c.height);
+    return {P::kBadSize, "bad size " + std::to_string(c.width) + "x" + std::to_string(c.height)};
   const std::int64_t row = static_cast<std::int64_t>(c.width) * ch;
-  if (c.step < row) return "step " + std::to_string(c.step) + " is shorter than a row (" + std::to_string(row) + " bytes)";
+  if (c.step < row)
+    return {P::kStepTooShort, "step " + std::to_string(c.step) + " is shorter than a row (" + std::to_string(row) + " bytes)"};
   const std::int64_t need = static_cast<std::int64_t>(c.step) * (c.height - 1) + row;
   if (static_cast<std::int64_t>(c.data->size()) < need)
-    return "pixel buffer of " + std::to_string(c.data->size()) + " bytes is too small for " + std::to_string(c.width) +
-           "x" + std::to_string(c.height) + " " + c.encoding + " (needs " + std::to_string(need) + ")";
+    return {P::kBufferTooSmall, "pixel buffer of " + std::to_string(c.data->size()) + " bytes is too small for " +
+                                    std::to_string(c.width) + "x" + std::to_string(c.height) + " " + c.encoding +
+                                    " (needs " + std::to_string(need) + ")"};
   return {};
 }
 
@@ -182,10 +186,11 @@ class LogoDetectorNode final : public Node {
     o.flight = c.flight;
     o.table_from_view = c.table_from_view;
     const std::string name = crop_name(c);
-    if (const std::string problem = check_crop(c); !problem.empty()) {
+    if (const CropCheck check = check_crop(c); !check.ok()) {
       o.status = msg::LogoObservation::Status::kBadCrop;
+      o.crop_problem = check.problem;
       o.visibility = -1;
-      o.note = name + ": " + problem;
+      o.note = name + ": " + check.why;
     } else {
       auto it = methods_.find(c.camera_id);
       if (it == methods_.end()) it = methods_.emplace(c.camera_id, logo::LogoImageProcessing(logo_, options_)).first;
@@ -196,6 +201,7 @@ class LogoDetectorNode final : public Node {
       seed.radius_px = std::isfinite(c.ball_radius_px) ? c.ball_radius_px : 0.0;
       const logo::LogoResult r = it->second.process(img, seed, name);
       o.status = status_of(r.status);
+      o.crop_problem = crop_problem_of(r.crop_problem);
       o.logo_view = r.logo_view;
       o.visibility = r.visibility;
       o.logo_pixels = r.logo_pixels;
@@ -227,6 +233,19 @@ class LogoDetectorNode final : public Node {
       case logo::LogoStatus::kBadCrop: return msg::LogoObservation::Status::kBadCrop;
     }
     return msg::LogoObservation::Status::kBadCrop;
+  }
+
+  // The node hands the image processing only 8-bit BGR or grey images, so its pixel type
+  // problem is an encoding the method does not take.
+  static msg::LogoObservation::CropProblem crop_problem_of(logo::CropProblem p) {
+    using P = msg::LogoObservation::CropProblem;
+    switch (p) {
+      case logo::CropProblem::kNone: return P::kNone;
+      case logo::CropProblem::kNoPixels: return P::kNoPixels;
+      case logo::CropProblem::kPixelType: return P::kUnsupportedEncoding;
+      case logo::CropProblem::kWrongSize: return P::kWrongSize;
+    }
+    return P::kNone;  // not reached: the switch names every value
   }
 
   domain::BallLogo logo_;

@@ -1,6 +1,6 @@
 // Helpers shared by the vision plugin's nodes (plugins/vision/nodes): camera frames as OpenCV
-// images without copying, frame checks with messages that name camera and frame, the rig of a
-// `rig` path parameter, and small parameter conversions.
+// images without copying, frame checks with messages that name camera and frame, the typed
+// result of a crop check, the rig of a `rig` path parameter, and small parameter conversions.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -52,6 +52,13 @@ inline std::string check_frame(const msg::CameraFrame& f) {
   }
   return {};
 }
+
+// Whether a logo method can take a crop: the problem (typed, for code) and why (for people).
+struct CropCheck {
+  msg::LogoObservation::CropProblem problem = msg::LogoObservation::CropProblem::kNone;
+  std::string why;  // empty when problem is kNone
+  bool ok() const { return problem == msg::LogoObservation::CropProblem::kNone; }
+};
 
 // The frame as 8-bit BGR. A bgr8 frame is wrapped without a copy (the cv::Mat points into the
 // message's buffer: keep the buffer alive as long as the Mat is used); Bayer (RGGB, OpenCV's

@@ -378,23 +378,24 @@ void LogoImageProcessing::add_to_reference() {
 LogoResult LogoImageProcessing::process(const cv::Mat& crop, const BallSeed& seed, std::string_view name) {
   LogoResult res;
   const std::string who(name);
-  auto fail = [&](LogoStatus s, const std::string& why) {
+  auto fail = [&](LogoStatus s, CropProblem problem, const std::string& why) {
     res.status = s;
+    res.crop_problem = problem;
     res.message = who + ": " + why;
     res.visibility = -1;
     return res;
   };
-  if (crop.empty()) return fail(LogoStatus::kBadCrop, "empty crop (no pixels)");
+  if (crop.empty()) return fail(LogoStatus::kBadCrop, CropProblem::kNoPixels, "empty crop (no pixels)");
   if (crop.type() != CV_8UC3 && crop.type() != CV_8UC1)
-    return fail(LogoStatus::kBadCrop, "crop of OpenCV type " + std::to_string(crop.type()) +
-                                          " (expected 8-bit BGR or 8-bit grey)");
+    return fail(LogoStatus::kBadCrop, CropProblem::kPixelType,
+                "crop of OpenCV type " + std::to_string(crop.type()) + " (expected 8-bit BGR or 8-bit grey)");
   if (crop.cols < options_.min_crop_px || crop.rows < options_.min_crop_px || crop.cols > options_.max_crop_px ||
       crop.rows > options_.max_crop_px)
-    return fail(LogoStatus::kBadCrop, "crop size " + std::to_string(crop.cols) + "x" + std::to_string(crop.rows) +
-                                          " is outside " + std::to_string(options_.min_crop_px) + ".." +
-                                          std::to_string(options_.max_crop_px) + " px");
+    return fail(LogoStatus::kBadCrop, CropProblem::kWrongSize,
+                "crop size " + std::to_string(crop.cols) + "x" + std::to_string(crop.rows) + " is outside " +
+                    std::to_string(options_.min_crop_px) + ".." + std::to_string(options_.max_crop_px) + " px");
   const BallCircle circle = fit_ball_circle(crop, seed, options_);
-  if (!circle.found) return fail(LogoStatus::kNoBall, "no ball: " + circle.why_not);
+  if (!circle.found) return fail(LogoStatus::kNoBall, CropProblem::kNone, "no ball: " + circle.why_not);
   res.ball_center_px = circle.center_px;
   res.ball_radius_px = circle.radius_px;
 

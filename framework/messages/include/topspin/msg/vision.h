@@ -113,7 +113,7 @@ struct LogoObservation {
     kVisible = 0,     // logo_view holds the logo centre
     kNotVisible = 1,  // the ball was found, the logo is on its far side
     kNoBall = 2,      // no ball in the crop (nothing to fit a circle to)
-    kBadCrop = 3,     // wrong size, type or encoding, or no pixels
+    kBadCrop = 3,     // wrong size, type or encoding, or no pixels (crop_problem says which)
   };
   Status status = Status::kBadCrop;
   std::string camera_id;
@@ -130,6 +130,20 @@ struct LogoObservation {
   Eigen::Vector2d ball_center_px = Eigen::Vector2d::Zero();  // crop pixels, as fitted
   double ball_radius_px = 0;
   std::string note;                 // for people
+  // Why the crop is kBadCrop (kNone for every other status); the note says the same for people.
+  // Append, never reorder.
+  enum class CropProblem : int {
+    kNone = 0,
+    kUnsupportedEncoding = 1,  // an encoding (or pixel type) the method does not take
+    kNoPixels = 2,             // no pixel data
+    kBadSize = 3,              // width or height not positive, or implausibly large
+    kStepTooShort = 4,         // the row step is shorter than a row of pixels
+    kBufferTooSmall = 5,       // the pixel buffer is smaller than width, height and step need
+    kWrongSize = 6,            // a size the method does not take (LogoDetector: outside its crop
+                               // size limits; LogoCnn: not the model's input size)
+    kNonFiniteOutput = 7,      // LogoCnn: the network's output for the crop is not finite
+  };
+  CropProblem crop_problem = CropProblem::kNone;
   bool visible() const { return status == Status::kVisible; }
   template <class Self, class V>
   static void fields(Self& s, V& v) {
@@ -145,6 +159,8 @@ struct LogoObservation {
     v("ball_center_px", s.ball_center_px, "px, crop");
     v("ball_radius_px", s.ball_radius_px, "px");
     v("note", s.note);
+    v("crop_problem", s.crop_problem, "0 none, 1 unsupported encoding, 2 no pixels, 3 bad size, 4 step too short, "
+                                      "5 buffer too small, 6 wrong size, 7 non-finite output");
   }
 };
 

@@ -70,7 +70,7 @@
 //     threshold does not depend on the ball's size) and, with the segment fit, a centre at most
 //     max_centre_beyond_limb behind the limb; else kNotVisible.
 // Bad input never throws and never gives NaN: an empty crop, another type, a size outside the
-// options' limits give kBadCrop; a crop without an orange disc of plausible size gives kNoBall;
+// options' limits give kBadCrop (crop_problem says which); a crop without an orange disc of plausible size gives kNoBall;
 // both with a message that starts with the caller's name of the crop ("camera overhead, frame 17").
 // Not thread-safe (the median reference is state): one instance per camera.
 #pragma once
@@ -147,6 +147,8 @@ struct LogoImageProcessingOptions {
 
 enum class LogoStatus { kVisible, kNotVisible, kNoBall, kBadCrop };
 const char* to_string(LogoStatus s);
+// Why process() gave kBadCrop (kNone for every other status).
+enum class CropProblem { kNone, kNoPixels, kPixelType, kWrongSize };
 
 // The seed of the circle fit: the crop's own idea of the ball (BallCrop's ball_center_px and
 // ball_radius_px). Empty centre: the crop's centre; radius 0: unknown.
@@ -168,6 +170,7 @@ struct BallCircle {
 struct LogoResult {
   LogoStatus status = LogoStatus::kBadCrop;
   std::string message;                          // the reason for anything but kVisible; notes
+  CropProblem crop_problem = CropProblem::kNone;  // which problem made it kBadCrop
   Eigen::Vector3d logo_view = Eigen::Vector3d::Zero();  // unit, view frame; zero unless kVisible
   double visibility = -1;                       // -1 (surely not) .. 1 (surely visible)
   int logo_pixels = 0;                          // normalised image pixels marked as logo
