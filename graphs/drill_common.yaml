@@ -14,7 +14,7 @@ nodes:
     type: policy/LearnedStroke
     # Starts from policy/ModelStroke's stroke for the mean goal (the main job's: the face angles
     # that land the return on the goal by the racket rebound + flight model, 1.2 or 1.6 m/s; the
-    # flight constants are the estimator's) and learns a residual on it, within +-3 deg yaw,
+    # flight model is the graph's settings.ball, the estimator's) and learns a residual on it, within +-3 deg yaw,
     # +-4 deg pitch, +-0.2 m/s. A rising ball lower than 0.14 m at the hitting plane is met later,
     # where it is that high (as the main job's); within a flight that choice stands until the
     # predicted height at the plane leaves a 2 cm band around 0.14 m (min_hit_height_band: balls
@@ -28,7 +28,7 @@ nodes:
     # from (late_miss_is_failure: false); a refused stroke stays a failure. docs/learning.md,
     # "Drills".
     params: {target: ~, referee_goals: true, base: model, safe_action: [0, 0, 0],
-             model_speeds: [1.2, 1.6], k_d: 0.131837, k_m: 0.00259503, gravity: 9.56353,
+             model_speeds: [1.2, 1.6],
              min_hit_height: 0.14, min_hit_height_band: 0.02,
              box_lower: [-3, -4, -0.2], box_upper: [3, 4, 0.2], warmup_noise: [1, 1, 0.04],
              absolute_box_lower: [-40, -50, 0.4], absolute_box_upper: [40, 35, 2.5],

@@ -19,7 +19,7 @@
 # Reynolds number and the spin, the Magnus lift saturates, the spin decays, buoyancy, and the
 # table contact has friction (sliding/rolling) instead of the linear bounce matrix.
 # Values that differ from the node defaults (docs/estimation.md, "Tuning", has the why):
-#   k_d, k_m, gravity and the bounce rows: calibrated to the world by
+#   settings.ball (k_d, k_m, gravity) and the bounce rows: calibrated to the world by
 #     graphs/estimation_calibrate_sim.yaml (another seed), used by every node;
 #   spin.spin_prior_stddev = 30 rad/s (the corkscrew spin along the flight is not observable);
 #   est_poly*.window = 30 (dissertation: 10); est_ekf*.process_noise = 0.2 (default 0.5).
@@ -28,6 +28,9 @@ settings:
   clock: virtual
   seed: 7
   log_level: warn
+  # The ball model calibrated to the world (graphs/estimation_calibrate_sim.yaml ->
+  # docs/results/calibration_sim.txt), for every node that models the ball's flight.
+  ball: {k_d: 0.131837, k_m: 0.00259503, gravity: 9.56353}
 nodes:
   w_backspin_low:
     type: sim/BallWorld
@@ -71,33 +74,32 @@ nodes:
       sessions: [o_backspin_low, o_backspin_medium, o_backspin_high, o_sidespin_low, o_sidespin_medium, o_sidespin_high, o_topspin_low, o_topspin_medium, o_topspin_high]
       session_aliases: [w_backspin_low=o_backspin_low, w_backspin_medium=o_backspin_medium, w_backspin_high=o_backspin_high, w_sidespin_low=o_sidespin_low, w_sidespin_medium=o_sidespin_medium, w_sidespin_high=o_sidespin_high, w_topspin_low=o_topspin_low, w_topspin_medium=o_topspin_medium, w_topspin_high=o_topspin_high]
   filter: {type: estimation/OutlierFilter}
-  # The model calibrated to the world (graphs/estimation_calibrate_sim.yaml ->
-  # docs/results/calibration_sim.txt), written here once as YAML anchors and used by every node.
+  # The bounce rows calibrated to the world (the same fit), written here once as YAML anchors and
+  # used by every node that bounces the ball.
   spin:
     type: estimation/MagnusSpin
-    params: {k_d: &k_d 0.131837, k_m: &k_m 0.00259503, gravity: &gravity 9.56353,
-             bounce_restitution: &bounce_restitution 0.933481, bounce_tangential: &bounce_tangential 0.775456, bounce_spin_to_v: &bounce_spin_to_v 0.00175142, bounce_vy_to_wx: &bounce_vy_to_wx -24.6603, bounce_vx_to_wy: &bounce_vx_to_wy 16.4681, bounce_spin_keep: &bounce_spin_keep [0.621978, 0.906435, 1], spin_prior_stddev: 30}
+    params: {bounce_restitution: &bounce_restitution 0.933481, bounce_tangential: &bounce_tangential 0.775456, bounce_spin_to_v: &bounce_spin_to_v 0.00175142, bounce_vy_to_wx: &bounce_vy_to_wx -24.6603, bounce_vx_to_wy: &bounce_vx_to_wy 16.4681, bounce_spin_keep: &bounce_spin_keep [0.621978, 0.906435, 1], spin_prior_stddev: 30}
   # With the fitted spin (estimator model and prediction) ...
-  est_ekf: {type: estimation/Ekf, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, process_noise: 0.2}}
+  est_ekf: {type: estimation/Ekf, params: {process_noise: 0.2}}
   est_poly: {type: estimation/PolyFit, params: {window: 30}}
-  est_lm: {type: estimation/LmOptimizer, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity}}
-  est_cf: {type: estimation/CurveFit, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
-  pred_ekf: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
-  pred_poly: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
-  pred_lm: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
-  pred_cf: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  est_lm: {type: estimation/LmOptimizer}
+  est_cf: {type: estimation/CurveFit, params: {bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  pred_ekf: {type: estimation/Predictor, params: {sample_interval: 0, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  pred_poly: {type: estimation/Predictor, params: {sample_interval: 0, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  pred_lm: {type: estimation/Predictor, params: {sample_interval: 0, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  pred_cf: {type: estimation/Predictor, params: {sample_interval: 0, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
   # ... and without spin (Table III's "without spin value").
-  est_ekf_nospin: {type: estimation/Ekf, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, process_noise: 0.2}}
+  est_ekf_nospin: {type: estimation/Ekf, params: {process_noise: 0.2}}
   est_poly_nospin: {type: estimation/PolyFit, params: {window: 30}}
-  est_lm_nospin: {type: estimation/LmOptimizer, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity}}
-  est_cf_nospin: {type: estimation/CurveFit, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
-  pred_ekf_nospin: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
-  pred_poly_nospin: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
-  pred_lm_nospin: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
-  pred_cf_nospin: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  est_lm_nospin: {type: estimation/LmOptimizer}
+  est_cf_nospin: {type: estimation/CurveFit, params: {bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  pred_ekf_nospin: {type: estimation/Predictor, params: {sample_interval: 0, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  pred_poly_nospin: {type: estimation/Predictor, params: {sample_interval: 0, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  pred_lm_nospin: {type: estimation/Predictor, params: {sample_interval: 0, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  pred_cf_nospin: {type: estimation/Predictor, params: {sample_interval: 0, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
   # Reference: the TRUE state (and spin) of the world at each truth sample, predicted with the same
   # calibrated model: the model's own error (what a perfect estimator would get).
-  pred_truth: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  pred_truth: {type: estimation/Predictor, params: {sample_interval: 0, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
   evaluator:
     type: eval/PredictionEvaluator
     params:

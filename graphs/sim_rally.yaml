@@ -48,8 +48,10 @@
 #     (0.15, 0, 0)): an adapter that holds the blade centre 0.10 m below the flange axis, so the
 #     forearm stays above low balls (with the default the forearm or the racket rim meets the
 #     table for balls 10-15 cm above it and the planner refuses those strokes).
-#   estimator and spin: the model calibrated to the world (graphs/estimation_calibrate_sim.yaml,
-#     the same values as graphs/estimators_ab.yaml).
+#   settings.ball (k_d, k_m, gravity) and the bounce rows of spin and predictor: the model
+#     calibrated to the world (graphs/estimation_calibrate_sim.yaml, the same values as
+#     graphs/estimators_ab.yaml); settings.ball is the flight model of every node that models the
+#     ball (spin, estimator, predictor, stroke), not the world's true physics.
 # The summary: "world" (strokes, hits, returns, hit_rate, return_rate, error_to_target_mean_mm,
 # error_to_target_median_mm, longest_rally, stroke_results), "robot" (cycles, missed_cycles,
 # reply_time_p99_us, refused_setpoints), "controller" (violations), "planner" (late_targets,
@@ -59,6 +61,7 @@ settings:
   seed: 1
   duration: 120.0
   log_level: warn
+  ball: {k_d: 0.131837, k_m: 0.00259503, gravity: 9.56353}
 nodes:
   world:
     type: sim/BallWorld
@@ -73,18 +76,17 @@ nodes:
   filter: {type: estimation/OutlierFilter}
   spin:
     type: estimation/MagnusSpin
-    params: {k_d: &k_d 0.131837, k_m: &k_m 0.00259503, gravity: &gravity 9.56353,
-             bounce_restitution: &bounce_restitution 0.933481, bounce_tangential: &bounce_tangential 0.775456, bounce_spin_to_v: &bounce_spin_to_v 0.00175142, bounce_vy_to_wx: &bounce_vy_to_wx -24.6603, bounce_vx_to_wy: &bounce_vx_to_wy 16.4681, bounce_spin_keep: &bounce_spin_keep [0.621978, 0.906435, 1], spin_prior_stddev: 30,
+    params: {bounce_restitution: &bounce_restitution 0.933481, bounce_tangential: &bounce_tangential 0.775456, bounce_spin_to_v: &bounce_spin_to_v 0.00175142, bounce_vy_to_wx: &bounce_vy_to_wx -24.6603, bounce_vx_to_wy: &bounce_vx_to_wy 16.4681, bounce_spin_keep: &bounce_spin_keep [0.621978, 0.906435, 1], spin_prior_stddev: 30,
              bounce_model: &bounce_model friction}
-  estimator: {type: estimation/Ekf, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, process_noise: 0.2}}
+  estimator: {type: estimation/Ekf, params: {process_noise: 0.2}}
   predictor:
     type: estimation/Predictor
-    params: {plane_x: 0.3, bounce_model: *bounce_model, sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity,
+    params: {plane_x: 0.3, bounce_model: *bounce_model, sample_interval: 0,
              bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v,
              bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}
   stroke:
     type: policy/ModelStroke
-    params: {target: [2.4, 0.0], speeds: [1.2, 1.6], k_d: *k_d, k_m: *k_m, gravity: *gravity, min_hit_height: 0.14}
+    params: {target: [2.4, 0.0], speeds: [1.2, 1.6], min_hit_height: 0.14}
   planner:
     type: robot/MotionPlanner
     params:

@@ -15,23 +15,24 @@
 # graphs/sim_vision_observation_model.yaml. Results of both: docs/vision-nodes.md.
 #   build/bin/topspin run graphs/sim_vision.yaml
 #   fewer balls: --set nodes.world.params.balls=3
-# The estimator and predictor use the model calibrated to the world
-# (graphs/estimation_calibrate_sim.yaml -> docs/results/calibration_sim.txt, as in
-# graphs/estimators_ab.yaml).
+# The estimator and predictor use the model calibrated to the world (settings.ball and the
+# predictor's bounce rows; graphs/estimation_calibrate_sim.yaml -> docs/results/calibration_sim.txt,
+# as in graphs/estimators_ab.yaml).
 include: [vision_cameras.yaml]
 settings:
   clock: virtual
   seed: 3
   log_level: warn
+  ball: {k_d: 0.131837, k_m: 0.00259503, gravity: 9.56353}
 nodes:
   world:
     type: sim/BallWorld
     params: {source: ball_machine, machine_setting: topspin_medium, balls: 10, first_ball_time: 0.5}
   filter: {type: estimation/OutlierFilter}
-  est: {type: estimation/Ekf, params: {k_d: &k_d 0.131837, k_m: &k_m 0.00259503, gravity: &gravity 9.56353, process_noise: 0.2}}
+  est: {type: estimation/Ekf, params: {process_noise: 0.2}}
   pred:
     type: estimation/Predictor
-    params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity,
+    params: {sample_interval: 0,
              bounce_restitution: 0.933481, bounce_tangential: 0.775456, bounce_spin_to_v: 0.00175142,
              bounce_vy_to_wx: -24.6603, bounce_vx_to_wy: 16.4681, bounce_spin_keep: [0.621978, 0.906435, 1]}
   evaluator:

@@ -26,6 +26,9 @@ settings:
   clock: virtual
   seed: 7
   log_level: warn
+  # The ball model calibrated to the world (as graphs/estimators_ab.yaml), for every spin source,
+  # estimator and predictor.
+  ball: {k_d: 0.131837, k_m: 0.00259503, gravity: 9.56353}
 nodes:
   w_backspin_low:
     type: sim/BallWorld
@@ -78,25 +81,24 @@ nodes:
   # Spin sources (the model calibrated to the world, as graphs/estimators_ab.yaml).
   spin_magnus:
     type: estimation/MagnusSpin
-    params: &spin_params {k_d: &k_d 0.131837, k_m: &k_m 0.00259503, gravity: &gravity 9.56353,
-             bounce_restitution: &bounce_restitution 0.933481, bounce_tangential: &bounce_tangential 0.775456, bounce_spin_to_v: &bounce_spin_to_v 0.00175142, bounce_vy_to_wx: &bounce_vy_to_wx -24.6603, bounce_vx_to_wy: &bounce_vx_to_wy 16.4681, bounce_spin_keep: &bounce_spin_keep [0.621978, 0.906435, 1], spin_prior_stddev: 30}
+    params: &spin_params {bounce_restitution: &bounce_restitution 0.933481, bounce_tangential: &bounce_tangential 0.775456, bounce_spin_to_v: &bounce_spin_to_v 0.00175142, bounce_vy_to_wx: &bounce_vy_to_wx -24.6603, bounce_vx_to_wy: &bounce_vx_to_wy 16.4681, bounce_spin_keep: &bounce_spin_keep [0.621978, 0.906435, 1], spin_prior_stddev: 30}
   spin_bg: {type: estimation/LogoSpin, params: *spin_params}
   spin_seg: {type: estimation/LogoSpin, params: *spin_params}
   spin_cnn: {type: estimation/LogoSpin, params: *spin_params}
   spin_fused: {type: estimation/FusedSpin, params: *spin_params}
   # Each spin source with the EKF and the predictor (Table 4.6's effect), and the EKF without spin.
-  est_magnus: {type: estimation/Ekf, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, process_noise: 0.2}}
-  pred_magnus: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
-  est_bg: {type: estimation/Ekf, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, process_noise: 0.2}}
-  pred_bg: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
-  est_seg: {type: estimation/Ekf, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, process_noise: 0.2}}
-  pred_seg: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
-  est_cnn: {type: estimation/Ekf, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, process_noise: 0.2}}
-  pred_cnn: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
-  est_fused: {type: estimation/Ekf, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, process_noise: 0.2}}
-  pred_fused: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
-  est_nospin: {type: estimation/Ekf, params: {k_d: *k_d, k_m: *k_m, gravity: *gravity, process_noise: 0.2}}
-  pred_nospin: {type: estimation/Predictor, params: {sample_interval: 0, k_d: *k_d, k_m: *k_m, gravity: *gravity, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  est_magnus: {type: estimation/Ekf, params: {process_noise: 0.2}}
+  pred_magnus: {type: estimation/Predictor, params: {sample_interval: 0, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  est_bg: {type: estimation/Ekf, params: {process_noise: 0.2}}
+  pred_bg: {type: estimation/Predictor, params: {sample_interval: 0, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  est_seg: {type: estimation/Ekf, params: {process_noise: 0.2}}
+  pred_seg: {type: estimation/Predictor, params: {sample_interval: 0, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  est_cnn: {type: estimation/Ekf, params: {process_noise: 0.2}}
+  pred_cnn: {type: estimation/Predictor, params: {sample_interval: 0, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  est_fused: {type: estimation/Ekf, params: {process_noise: 0.2}}
+  pred_fused: {type: estimation/Predictor, params: {sample_interval: 0, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
+  est_nospin: {type: estimation/Ekf, params: {process_noise: 0.2}}
+  pred_nospin: {type: estimation/Predictor, params: {sample_interval: 0, bounce_restitution: *bounce_restitution, bounce_tangential: *bounce_tangential, bounce_spin_to_v: *bounce_spin_to_v, bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}}
   evaluator:
     type: eval/PredictionEvaluator
     params:

@@ -406,7 +406,7 @@ TEST(EstimatorNodes, KmOfSpinSourceAndPredictorCancel) {
   for (int mismatched = 0; mismatched < 2; ++mismatched) {
     std::string y = chain_yaml("estimation/LmOptimizer", "km");
     char km[64];
-    std::snprintf(km, sizeof(km), "{k_m: %.17g}", 2 * k_m0);
+    std::snprintf(km, sizeof(km), "{ball.k_m: %.17g}", 2 * k_m0);
     const std::string spin_params = mismatched ? std::string(km) : "{}";
     y.replace(y.find("edges:"), 6,
               "  spin: {type: estimation/MagnusSpin, params: " + spin_params +
@@ -483,7 +483,7 @@ TEST(EstimatorNodes, ImplausibleMagnusFitOfAShortRallyArcNeverGoesDownstream) {
   std::vector<ScriptedObservation> obs;
   for (const auto& r : rows) obs.push_back({r[0], Eigen::Vector3d(r[1], r[2], r[3]), 16});
   scripts()["rally_arc"] = obs;
-  const std::string model = "k_d: 0.131837, k_m: 0.00259503, gravity: 9.56353";
+  const std::string model = "ball.k_d: 0.131837, ball.k_m: 0.00259503, ball.gravity: 9.56353";
   for (const char* gate : {"", ", max_spin: 100000, max_stddev: 1e15"}) {
     SCOPED_TRACE(*gate ? "gates off" : "default gates");
     std::string y = chain_yaml("estimation/Ekf", "rally_arc", "{" + model + "}");
@@ -532,8 +532,8 @@ TEST(EstimatorNodes, PredictorNeverPublishesAnImplausibleHittingState) {
   scripts()["dribble"] = obs;
   std::string y = chain_yaml("estimation/Ekf", "dribble", "{default_spin: [77, -7, 0.6]}");
   y.replace(y.find("  pred: {type: estimation/Predictor}"), 36,
-            "  pred: {type: estimation/Predictor, params: {plane_x: 0.3, bounce_model: friction, k_d: 0.131837, "
-            "k_m: 0.00259503, gravity: 9.56353, bounce_restitution: 0.933481, bounce_tangential: 0.775456, "
+            "  pred: {type: estimation/Predictor, params: {plane_x: 0.3, bounce_model: friction, ball.k_d: 0.131837, "
+            "ball.k_m: 0.00259503, ball.gravity: 9.56353, bounce_restitution: 0.933481, bounce_tangential: 0.775456, "
             "bounce_spin_to_v: 0.00175142, bounce_vy_to_wx: -24.6603, bounce_vx_to_wy: 16.4681, "
             "bounce_spin_keep: [0.621978, 0.906435, 1]}}");
   Captured cap;

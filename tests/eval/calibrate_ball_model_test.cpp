@@ -77,22 +77,25 @@ TEST(CalibrateBallModel, RecoversTheModelAndTheFragmentIsPickedUp) {
   std::map<std::string, const NodeDef*> by;
   for (const auto& n : g.nodes) by[n.name] = &n;
   const Params& pred = by.at("pred")->params;
-  EXPECT_NEAR(pred.real("k_d"), truth.k_d, 0.005);
-  EXPECT_NEAR(pred.real("k_m"), truth.k_m, 0.0005);
+  EXPECT_NEAR(pred.real("ball.k_d"), truth.k_d, 0.005);
+  EXPECT_NEAR(pred.real("ball.k_m"), truth.k_m, 0.0005);
   EXPECT_NEAR(pred.real("bounce_restitution"), truth.restitution, 0.005);
   EXPECT_NEAR(pred.real("bounce_tangential"), truth.tangential, 0.01);
   EXPECT_NEAR(pred.real("bounce_spin_to_v"), truth.spin_to_v, 0.0005);
-  EXPECT_FALSE(by.at("est")->params.has("k_d"));  // PolyFit has no ball model: nothing written for it
+  EXPECT_FALSE(by.at("est")->params.has("ball.k_d"));  // PolyFit has no ball model: nothing written for it
   // The source's translation with the fitted table height is in the fragment, but a value the
   // extending graph sets itself wins (extends: semantics), so lab.yaml's own translation stays.
   std::stringstream frag;
   frag << std::ifstream(d / "model.yaml").rdbuf();
   EXPECT_NE(frag.str().find("translation: [2.74, 0, -0.76"), std::string::npos) << frag.str();
+  // k_d, k_m are written once, as the ball group's settings, not per node.
+  EXPECT_NE(frag.str().find("settings:\n  ball: {k_d: "), std::string::npos) << frag.str();
+  EXPECT_EQ(frag.str().find("k_d", frag.str().find("nodes:")), std::string::npos) << frag.str();
   EXPECT_NEAR(by.at("flights")->params.reals("translation")[2], -kFileTableHeight, 1e-12);
   // Without the line the graph keeps the defaults.
   const ResolvedGraph plain = validate_graph(parse_graph_file((d / "lab.yaml").string()), plugins);
   for (const auto& n : plain.nodes)
-    if (n.name == "pred") EXPECT_EQ(n.params.real("k_d"), 0.0);
+    if (n.name == "pred") EXPECT_EQ(n.params.real("ball.k_d"), 0.0);
   // Usage errors.
   std::ostringstream o2, e2;
   EXPECT_EQ(cmd->run({(d / "flights").string(), "--fit", "drag,spin"}, o2, e2), 2);

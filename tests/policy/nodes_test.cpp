@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -189,24 +190,28 @@ TEST(LearnedStrokeNode, AModelBaseStartsFromTheModelStroke) {
   }
 }
 
-TEST(StrokeNodes, DeclareTheBallPhysicsGroupUnderTheEstimatorsNames) {
+TEST(StrokeNodes, DeclareTheSharedBallPhysicsGroup) {
   // policy/ModelStroke and policy/LearnedStroke model the return's flight with the estimators'
-  // group (domain_params/ball_physics_params.h): the same names, k_d / k_m 0 = derived; the
-  // names the learned stroke had of its own (model_k_d, ...) are gone. policy/HeuristicStroke
-  // declares the same group (its racket offset is the group's radius), so one graph value sets
-  // the ball for every stroke.
+  // shared group `ball` (domain_params/ball_physics_params.h): ball.k_d / ball.k_m, 0 = derived;
+  // the names the learned stroke had of its own (model_k_d, ...) and the flat k_d, ... are gone.
+  // policy/HeuristicStroke declares the same group (its racket offset is the group's radius), so
+  // settings.ball sets the ball for every stroke.
   for (const char* type : {"policy/ModelStroke", "policy/LearnedStroke", "policy/HeuristicStroke"}) {
     const NodeFactory* f = plugins().find(type);
     ASSERT_NE(f, nullptr) << type;
     const NodeSpec& spec = f->spec();
-    for (const char* name : {"mass", "gravity", "drag_coefficient", "air_density", "lift_coefficient", "radius", "k_d", "k_m"})
-      EXPECT_NE(spec.find_param(name), nullptr) << type << " " << name;
+    EXPECT_NE(std::find(spec.shared_groups().begin(), spec.shared_groups().end(), "ball"), spec.shared_groups().end())
+        << type;
+    for (const char* name : {"mass", "gravity", "drag_coefficient", "air_density", "lift_coefficient", "radius", "k_d", "k_m"}) {
+      EXPECT_NE(spec.find_param(std::string("ball.") + name), nullptr) << type << " " << name;
+      EXPECT_EQ(spec.find_param(name), nullptr) << type << " " << name;
+    }
     for (const char* gone : {"model_k_d", "model_k_m", "model_gravity", "ball_radius"})
       EXPECT_EQ(spec.find_param(gone), nullptr) << type << " " << gone;
-    EXPECT_EQ(std::get<double>(*spec.find_param("k_d")->default_value()), 0.0) << type;
-    EXPECT_EQ(std::get<double>(*spec.find_param("k_m")->default_value()), 0.0) << type;
-    EXPECT_EQ(std::get<double>(*spec.find_param("gravity")->default_value()), 9.81) << type;
-    EXPECT_EQ(std::get<double>(*spec.find_param("radius")->default_value()), 0.02) << type;
+    EXPECT_EQ(std::get<double>(*spec.find_param("ball.k_d")->default_value()), 0.0) << type;
+    EXPECT_EQ(std::get<double>(*spec.find_param("ball.k_m")->default_value()), 0.0) << type;
+    EXPECT_EQ(std::get<double>(*spec.find_param("ball.gravity")->default_value()), 9.81) << type;
+    EXPECT_EQ(std::get<double>(*spec.find_param("ball.radius")->default_value()), 0.02) << type;
   }
   // k_d = 0 (derived) plays exactly what the derived value written out plays (the model base
   // and the later hit use it).
@@ -214,24 +219,32 @@ TEST(StrokeNodes, DeclareTheBallPhysicsGroupUnderTheEstimatorsNames) {
                             ", base: model, box_lower: [-3, -4, -0.2], box_upper: [3, 4, 0.2], "
                             "warmup_noise: [1, 1, 0.04], safe_action: [0, 0, 0], absolute_box_lower: [-40, -60, 0.3], "
                             "absolute_box_upper: [40, 45, 3], min_hit_height: 0.2";
-  const RunResult derived = run_text(loop_graph(model + ", k_d: 0, k_m: 0", "balls: 12"));
+  const RunResult derived = run_text(loop_graph(model + ", ball.k_d: 0, ball.k_m: 0", "balls: 12"));
   ASSERT_TRUE(derived.ok) << derived.error;
   const domain::BallFlightModel defaults{};
   std::ostringstream values;
   values.precision(17);
-  values << ", k_d: " << defaults.k_d() << ", k_m: " << defaults.k_m();
-  const RunResult written = run_text(loop_graph(model + values.str(), "balls: 12"));
+  values << "seed: 7, ball: {k_d: " << defaults.k_d() << ", k_m: " << defaults.k_m() << "}";
+  const RunResult written = run_text(loop_graph(model, "balls: 12", values.str()));
   ASSERT_TRUE(written.ok) << written.error;
   EXPECT_EQ(num(derived.summary["policy"]["goal_error_warmup_mm"]), num(written.summary["policy"]["goal_error_warmup_mm"]));
-  // A different k_d is a different model: the warm-up strokes land elsewhere.
-  const RunResult other = run_text(loop_graph(model + ", k_d: 0.3", "balls: 12"));
+  // A different k_d is a different model: the warm-up strokes land elsewhere, whether the graph
+  // sets it for every node (settings.ball) or the node sets it itself (params ball.k_d).
+  const RunResult other = run_text(loop_graph(model + ", ball.k_d: 0.3", "balls: 12"));
   ASSERT_TRUE(other.ok) << other.error;
   EXPECT_NE(num(derived.summary["policy"]["goal_error_warmup_mm"]), num(other.summary["policy"]["goal_error_warmup_mm"]));
-  try {
-    run_text(loop_graph(model + ", model_k_d: 0.13", "balls: 3"));
-    ADD_FAILURE() << "the old name model_k_d was accepted";
-  } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find("model_k_d"), std::string::npos) << e.what();
+  const RunResult other_setting = run_text(loop_graph(model, "balls: 12", "seed: 7, ball: {k_d: 0.3}"));
+  ASSERT_TRUE(other_setting.ok) << other_setting.error;
+  EXPECT_EQ(num(other.summary["policy"]["goal_error_warmup_mm"]),
+            num(other_setting.summary["policy"]["goal_error_warmup_mm"]));
+  for (const char* old : {"model_k_d: 0.13", "k_d: 0.13"}) {
+    try {
+      run_text(loop_graph(model + ", " + old, "balls: 3"));
+      ADD_FAILURE() << "the old name " << old << " was accepted";
+    } catch (const std::exception& e) {
+      const std::string name = std::string(old).substr(0, std::string(old).find(':'));
+      EXPECT_NE(std::string(e.what()).find("no parameter '" + name + "'"), std::string::npos) << e.what();
+    }
   }
 }
 

@@ -91,7 +91,7 @@ void EstimatorNode::on_observation(NodeContext& ctx, const msg::BallObservation&
     if (rescaled && !warned_rescale_) {
       warned_rescale_ = true;
       ctx.log().warn("spin estimates were fitted with another k_M ({}); rescaled to this node's k_M = {:.6g} so that "
-                     "the Magnus acceleration is the fitted one. Set the same k_m in the spin source and here.",
+                     "the Magnus acceleration is the fitted one. Set the same ball.k_m in the spin source and here (settings.ball.k_m).",
                      spin_->note, model_k_m());
     }
   }

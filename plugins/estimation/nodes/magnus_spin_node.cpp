@@ -8,13 +8,14 @@
 //   params    min_observations, min_duration, max_observations, spin_prior_stddev,
 //             confidence_scale, max_condition_number, max_spin, max_stddev (plausibility: a fit
 //             above either is published valid=false and counted as `implausible`), accept_ill_conditioned,
-//             carry_through_bounce, carry_until, expect_from_flights; the physics group (k_M!), the
+//             carry_through_bounce, carry_until, expect_from_flights; the physics group ball.* (k_M!), the
 //             bounce group and the segmentation group.
 // Per flight segment a cubic is fitted per axis and M w = a solved by least squares
-// (MagnusSpinFitter). The fit divides by k_M: set the SAME k_m here and in the nodes that use
-// the spin (estimators, estimation/Predictor) so that the scaling cancels as the paper says; a
-// calibrated k_M is the k_m parameter. Every estimate carries it (fitted_k_m), and consumers rescale
-// a spin fitted with another k_M (and warn) so the Magnus acceleration stays the fitted one.
+// (MagnusSpinFitter). The fit divides by k_M: use the SAME ball.k_m here and in the nodes that use
+// the spin (estimators, estimation/Predictor) so that the scaling cancels as the paper says (a
+// graph sets it once, settings.ball.k_m); a calibrated k_M is the ball.k_m parameter. Every
+// estimate carries it (fitted_k_m), and consumers rescale a spin fitted with another k_M (and
+// warn) so the Magnus acceleration stays the fitted one.
 // At a table bounce the spin changes: with carry_through_bounce the last pre-bounce fit is put
 // through the bounce model (bounce_model: eq. 3.8's matrix or the friction model, the same
 // choice as estimation/Predictor's; velocity from a polynomial through the pre-bounce

@@ -4,7 +4,8 @@
 // per-update compute-time statistics every node reports, and a rate-limited warning log.
 //
 // Parameter groups (every name, unit, default and range is in the NodeSpec, `topspin describe`):
-//   physics    mass, gravity, drag_coefficient, air_density, lift_coefficient, radius, k_d, k_m
+//   physics    the shared group `ball`: ball.{mass, gravity, drag_coefficient, air_density,
+//              lift_coefficient, radius, k_d, k_m}, set once for a graph as settings.ball
 //              (one definition for every flight model: domain_params/ball_physics_params.h;
 //              k_d / k_m = 0: derived from the coefficients, eqs. 3.2-3.3; > 0: a calibrated
 //              value). The MagnusSpin node and the Predictor must use the same k_m so that the

@@ -7,11 +7,11 @@
 // positions (ball_model_fit.h). Prints the before/after table (the dissertation's defaults against
 // the fitted model: bounce point error, hitting-plane time and position errors after the bounce;
 // mean and median) and the fitted values, lists the skipped flights with their reasons, and with
-// --graph G --out F writes F: a graph fragment that sets, for every node of G, the ball model
-// parameters that node declares (every node that models the ball's flight declares the one ball
-// physics group, domain_params/ball_physics_params.h: k_d, k_m with 0 = derived; the estimation
-// nodes also bounce_*; eval/CsvFlightSource: the translation corrected by the fitted table height). G then takes it
-// with one line at its top: `extends: F`.
+// --graph G --out F writes F: a graph fragment that sets the fitted k_d, k_m once, as
+// settings.ball (the ball physics group every node that models the ball's flight declares,
+// domain_params/ball_physics_params.h), and for every node of G the other parameters it declares
+// (the estimation nodes bounce_*; eval/CsvFlightSource the translation corrected by the fitted
+// table height). G then takes it with one line at its top: `extends: F`.
 // Exit status: 0 fitted, 1 no fit (or a file error), 2 usage error.
 #include <algorithm>
 #include <filesystem>
@@ -23,6 +23,7 @@
 #include <topspin/runtime.h>
 
 #include "calibrate_ball_model_command.h"
+#include "topspin/domain_params/ball_physics_params.h"
 
 namespace topspin::eval {
 namespace {
@@ -54,14 +55,17 @@ std::string row(const char* name, const Json& s) {
   return buf;
 }
 
-// The parameter lines of one node: what its spec declares, under its names.
+// Whether a node declares the ball physics group (its k_d, k_m come from settings.ball).
+bool models_the_ball(const NodeDef& def) {
+  return def.spec.shared_group_of(std::string(domain_params::kBallGroup) + ".k_d") == domain_params::kBallGroup;
+}
+
+// The parameter lines of one node beyond the ball group: what its spec declares, under its names.
 std::vector<std::pair<std::string, std::string>> node_lines(const NodeDef& def, const Json& m, std::string* note) {
   std::vector<std::pair<std::string, std::string>> out;
   const NodeSpec& spec = def.spec;
   auto has = [&](const char* n) { return spec.find_param(n) != nullptr; };
   const bool friction = m.at("bounce_model") == "friction";
-  if (has("k_d")) out.emplace_back("k_d", num(m.at("k_d")));
-  if (has("k_m")) out.emplace_back("k_m", num(m.at("k_m")));
   if (has("bounce_restitution")) {
     if (!friction) {
       out.emplace_back("bounce_restitution", num(m.at("restitution")));
@@ -241,16 +245,21 @@ int calibrate_ball_model_command(const std::vector<std::string>& args, std::ostr
       << " flights, bounce model " << m.at("bounce_model").get<std::string>() << ") for the nodes of " << graph_file
       << ".\n# Use: add `extends: " << fs::path(out_file).filename().string()
       << "` (relative to that graph) as its first line.\n"
-         "# Each node gets the parameters it declares: every node that models the ball's flight (the estimation\n"
-         "# nodes, policy/ModelStroke, policy/LearnedStroke) k_d and k_m (0 would mean derived from C_D / C_M), the\n"
-         "# estimation nodes also bounce_*, eval/CsvFlightSource the translation with the fitted table height. A value the graph\n"
-         "# sets itself wins over this file (extends:), so delete such a line there (e.g. the translation).\n"
-         "nodes:\n";
-    int written = 0;
+         "# settings.ball sets k_d and k_m (0 would mean derived from C_D / C_M) once for every node that models the\n"
+         "# ball's flight (the estimation nodes, the stroke policies); each node gets the other parameters it declares:\n"
+         "# the estimation nodes bounce_*, eval/CsvFlightSource the translation with the fitted table height. A value\n"
+         "# the graph sets itself wins over this file (extends:), so delete such a line there (e.g. the translation, or\n"
+         "# a node's own ball.k_d).\n";
+    if (std::any_of(g.nodes.begin(), g.nodes.end(), models_the_ball))
+      y << "settings:\n  " << domain_params::kBallGroup << ": {k_d: " << num(m.at("k_d")) << ", k_m: " << num(m.at("k_m"))
+        << "}\n";
+    y << "nodes:\n";
+    int written = 0, affected = 0;  // node blocks written; nodes the fragment sets anything for
     for (const NodeDef& def : g.nodes) {
       std::string note;
       const auto lines = node_lines(def, m, &note);
       if (!note.empty()) y << "  # " << def.name << " (" << def.type << ") " << note << "\n";
+      if (models_the_ball(def) || !lines.empty()) ++affected;
       if (lines.empty()) continue;
       y << "  " << def.name << ":  # " << def.type << "\n    params:\n";
       for (const auto& [k, v] : lines) y << "      " << k << ": " << v << "\n";
@@ -260,7 +269,7 @@ int calibrate_ball_model_command(const std::vector<std::string>& args, std::ostr
     std::ofstream f(out_file, std::ios::trunc);
     f << y.str();
     if (!f) throw std::runtime_error("cannot write " + out_file);
-    out << "\nwrote " << out_file << " (" << written << " nodes of " << graph_file << ")\n";
+    out << "\nwrote " << out_file << " (" << affected << " nodes of " << graph_file << ")\n";
   } catch (const std::exception& e) {
     err << "error: calibrate-ball-model: " << e.what() << "\n";
     return 1;

@@ -5,8 +5,8 @@
 //                          by one YAML line in graphs/sim_rally.yaml; counted in the summary)
 //   produces  target     : topspin.StrokeTarget (one per prediction, same stamp)
 //   params    target, spin end points and their pitch angles, yaw gain/offset, roll, speed;
-//             the ball physics group (domain_params/ball_physics_params.h) of which only `radius`
-//             matters here: racket centre = hitting point - radius * face normal
+//             the ball physics group ball.* (domain_params/ball_physics_params.h) of which only
+//             `ball.radius` matters here: racket centre = hitting point - radius * face normal
 // The rule and the choice of the spin end points: plugins/policy/lib/include/topspin/policy/
 // heuristic_stroke.h and docs/learning.md.
 #include <topspin/domain_params/ball_physics_params.h>

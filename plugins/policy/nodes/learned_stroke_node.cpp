@@ -15,8 +15,8 @@
 //             stroke robot/MotionPlanner would refuse is met later along the flight where it
 //             passes), late_miss_is_failure (a miss of a stroke that passed that check is the
 //             robot's lateness: learned or not); the ball physics group of the return model and
-//             the later hit (domain_params/ball_physics_params.h: k_d, k_m, gravity, radius, ...,
-//             the estimators' names and values) (docs/learning.md section 11).
+//             the later hit (domain_params/ball_physics_params.h: ball.k_d, ball.k_m, ball.gravity,
+//             ball.radius, ...: the estimators' group, the graph's settings.ball) (docs/learning.md section 11).
 // A drill is "the rally graph with policy/LearnedStroke and a goal schedule": goals [2.0, 0]
 // for serve, [2.4, 0] for I-/V-play and the ball machine, [2.2, -0.3, 2.2, 0.3] for X-play.
 // Training: synchronous in virtual time (deterministic; the clock stands still meanwhile),
@@ -152,7 +152,7 @@ class LearnedStrokeNode final : public Node {
                         "stroke the check refused stays a failure."))
         .param(ParamSpec::real("min_hit_height", 0.0).unit("m").range(0, 1)
                    .doc("As policy/ModelStroke's: a rising ball lower than this above the table at the hitting plane is met "
-                        "later along its flight (by the ball physics group's flight model: k_d, k_m, gravity), where it is "
+                        "later along its flight (by the ball physics group's flight model: ball.k_d, ball.k_m, ball.gravity), where it is "
                         "this high; the learner sees the state there (0: off)."))
         .param(ParamSpec::real("max_hit_delay", ModelStrokeOptions{}.max_hit_delay).unit("s").range(0, 0.3)
                    .doc("At most this long after the plane crossing."))

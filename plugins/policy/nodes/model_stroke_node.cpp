@@ -7,8 +7,8 @@
 //                          model's predicted landing point)
 //   params    target, speeds; the rubber (rubber_restitution, rubber_restitution_slope,
 //             rubber_min_restitution, rubber_friction, rubber_tangential_restitution); the ball
-//             physics group (domain_params/ball_physics_params.h: k_d, k_m, gravity, radius, ...,
-//             under the estimators' names; set to the estimator's calibrated values); net_clearance;
+//             physics group (domain_params/ball_physics_params.h: ball.k_d, ball.k_m, ball.gravity,
+//             ball.radius, ...: the estimators' group, so the graph's settings.ball sets both); net_clearance;
 //             yaw/pitch ranges; roll; min_hit_height, max_hit_delay (a low rising ball is met
 //             later along its flight, where it is higher: the target's time and point move),
 //             min_hit_height_band (that choice kept steady within a flight).

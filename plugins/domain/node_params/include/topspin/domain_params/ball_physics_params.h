@@ -1,17 +1,17 @@
 // The ball flight model of eq. 3.1 (topspin/domain/ball_flight_model.h, BallPhysicsOptions) as
-// node parameters, declared once for every node that models a ball's flight:
-//   mass, gravity, drag_coefficient, air_density, lift_coefficient, radius, k_d, k_m
+// the shared parameter group `ball`, declared once for every node that models a ball's flight
+// (the estimators, the predictor, the spin sources, the stroke policies):
+//   ball.{mass, gravity, drag_coefficient, air_density, lift_coefficient, radius, k_d, k_m}
 // k_d / k_m = 0: derived from the coefficients (eqs. 3.2-3.3); > 0: a calibrated value, which
 // replaces the derived one. The spin source and every consumer of its spin must use the same k_m
-// (the Magnus fit measures k_m w).
-//   add_ball_physics_params(spec)            the estimators, the predictor, MagnusSpin,
-//                                            policy/ModelStroke, policy/LearnedStroke
-//   add_ball_physics_params(spec, "prefix_") a node whose own names would clash
-//   ball_physics_from_params(params[, prefix])
+// (the Magnus fit measures k_m w), so a graph sets the model once for all of its nodes:
+//   settings: {ball: {k_d: 0.131837, k_m: 0.00259503, gravity: 9.56353}}
+// and a node that deliberately models another ball overrides it with its own params:
+//   nodes: {est: {type: estimation/Ekf, params: {ball.k_m: 0.0036}}}
+// The world's true physics (sim/BallWorld) is not this model and has its own parameters.
+//   add_ball_physics_params(spec)     declares the group
+//   ball_physics_from_params(params)  reads it back
 #pragma once
-
-#include <string>
-#include <string_view>
 
 #include <topspin/node.h>
 #include <topspin/param_struct.h>
@@ -43,12 +43,12 @@ struct BallPhysicsParams {
   }
 };
 
-inline void add_ball_physics_params(NodeSpec& spec, std::string_view prefix = {}) {
-  add_params<BallPhysicsParams>(spec, domain::BallPhysicsOptions{}, prefix);
-}
+inline constexpr const char* kBallGroup = "ball";
 
-inline domain::BallPhysicsOptions ball_physics_from_params(const Params& p, std::string_view prefix = {}) {
-  return params_as<BallPhysicsParams>(p, prefix);
+inline void add_ball_physics_params(NodeSpec& spec) { add_param_group<BallPhysicsParams>(spec, kBallGroup); }
+
+inline domain::BallPhysicsOptions ball_physics_from_params(const Params& p) {
+  return param_group_as<BallPhysicsParams>(p, kBallGroup);
 }
 
 }  // namespace topspin::domain_params
