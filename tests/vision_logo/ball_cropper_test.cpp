@@ -59,6 +59,7 @@ TEST(BallCropper, RefusesFramesOfAnotherSizeOrType) {
   EXPECT_EQ(a.status, CropStatus::kBadFrame);
   EXPECT_NE(a.message.find("overhead frame 7"), std::string::npos) << a.message;
   EXPECT_NE(a.message.find("1920x400"), std::string::npos) << a.message;
+  EXPECT_EQ(a.message, "overhead frame 7: " + a.problem);  // the problem alone, for a node's own naming
   const CropResult b = cropper.process(cv::Mat(400, 1920, CV_8UC1, cv::Scalar(0)), 8);
   EXPECT_EQ(b.status, CropStatus::kBadFrame);
   EXPECT_EQ(cropper.process(cv::Mat(), 9).status, CropStatus::kBadFrame);

@@ -189,6 +189,7 @@ TEST(UpdatedDetector, BadFramesGiveStatusNamingCameraAndFrameAndAreSkipped) {
   EXPECT_EQ(r.status, DetectionStatus::kBadFrame);
   EXPECT_NE(r.message.find("cam7 frame 1"), std::string::npos) << r.message;
   EXPECT_NE(r.message.find("empty"), std::string::npos);
+  EXPECT_EQ(r.message, "cam7 frame 1: " + r.problem);  // the problem alone, for a node's own naming
   // Grey frame.
   r = det.detect(cv::Mat(kH, kW, CV_8UC1, cv::Scalar(0)), 0.02);
   EXPECT_EQ(r.status, DetectionStatus::kBadFrame);

@@ -113,9 +113,7 @@ class BallCropperNode final : public Node {
       const cv::Mat bgr = frame_to_bgr(f);
       const logo::CropResult r = cropper_->process(bgr, f.sequence);
       if (r.status == logo::CropStatus::kBadFrame) {
-        // The cropper's message starts with "<camera> frame <n>: "; ours names them the node way.
-        const auto colon = r.message.find(": ");
-        problem = colon == std::string::npos ? r.message : r.message.substr(colon + 2);
+        problem = r.problem;  // the warning below names camera and frame the node way
       } else if (r.status == logo::CropStatus::kNoBall) {
         ++no_ball_;
       } else {

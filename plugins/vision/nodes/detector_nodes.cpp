@@ -197,8 +197,7 @@ class DetectorNodeBase : public Node {
       const cv::Mat bgr = frame_to_bgr(f);
       const DetectionResult r = cam->detector->detect(bgr, stamp.to_seconds());
       if (r.status == DetectionStatus::kBadFrame) {
-        const auto colon = r.message.find(": ");
-        problem = colon == std::string::npos ? r.message : r.message.substr(colon + 2);
+        problem = r.problem;
       } else {
         if (f.encoding == "bgr8") {
           cam->alive.push_back(f.data);

@@ -69,6 +69,7 @@ DetectionResult BallDetector::detect(const cv::Mat& frame_bgr, double time_s) {
   if (std::string problem = check_frame(frame_bgr, time_s); !problem.empty()) {
     result.status = DetectionStatus::kBadFrame;
     result.message = camera_id_ + " frame " + std::to_string(result.frame_index) + ": " + problem;
+    result.problem = std::move(problem);
     return result;
   }
   if (width_ == 0) {

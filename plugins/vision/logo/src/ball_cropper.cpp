@@ -111,6 +111,7 @@ CropResult BallCropper::process(const cv::Mat& frame, std::int64_t sequence) {
   auto bad = [&](const std::string& why) {
     r.status = CropStatus::kBadFrame;
     r.message = camera_.id + " frame " + std::to_string(sequence) + ": " + why;
+    r.problem = why;
     return r;
   };
   if (frame.empty()) return bad("empty frame");

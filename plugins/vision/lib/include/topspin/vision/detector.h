@@ -73,6 +73,8 @@ struct DetectionResult {
   int candidates = 0;
   // Empty unless status is kBadFrame: "<camera> frame <n>: <problem>".
   std::string message;
+  // The same problem alone (a node names the frame its own way).
+  std::string problem;
 };
 
 // Options common to both pipelines.

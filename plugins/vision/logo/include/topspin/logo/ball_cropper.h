@@ -64,6 +64,7 @@ const char* to_string(CropStatus s);
 struct CropResult {
   CropStatus status = CropStatus::kNoBall;
   std::string message;              // why not cropped
+  std::string problem;              // kBadFrame: the problem alone, without camera and frame
   cv::Mat image;                    // CV_8UC3, crop_size x crop_size
   Eigen::Vector2d ball_px = Eigen::Vector2d::Zero();     // blob centroid in the frame (distorted px)
   double blob_radius_px = 0;        // sqrt(area / pi) in the frame
