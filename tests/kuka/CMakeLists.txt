@@ -20,6 +20,10 @@ topspin_add_test(kuka_eki_test
   SOURCES eki_test.cpp
   LIBRARIES topspin_kuka_lib
   LABELS kuka)
+topspin_add_test(kuka_eki_model_test
+  SOURCES eki_model_test.cpp
+  LIBRARIES topspin_kuka_lib
+  LABELS kuka)
 topspin_add_test(kuka_sim_tool_test
   SOURCES sim_tool_test.cpp
   LIBRARIES topspin_kuka_lib nlohmann_json::nlohmann_json

@@ -49,9 +49,12 @@ TEST(Ch45Runner, QuickRunPrintsTablesAndWritesResults) {
     EXPECT_NEAR(vx(m, "0.4"), 0.4, 0.1) << m;
     EXPECT_LT(j["table_4_9"][m]["1.0"]["min_distance_mm"].get<double>(), 10.0) << m;
   }
-  // EKI's two-pose heuristic does not control the velocity (Table 4.9: 0.58 for 1 m/s).
-  EXPECT_GT(std::abs(vx("EKI", "1.0") - 1.0) + std::abs(vx("EKI", "0.4") - 0.4),
-            std::abs(vx("Joint RSI", "1.0") - 1.0) + std::abs(vx("Joint RSI", "0.4") - 0.4));
+  // EKI's model stroke, timed and optimised on the controller model, comes nearer the wanted
+  // velocity than the two-pose heuristic did (1.33 m/s for 1, 0.96 for 0.4; the dissertation's
+  // robot 0.58 and 0.14), less exactly than RSI (docs/robot.md has the figures).
+  EXPECT_NEAR(vx("EKI", "1.0"), 1.0, 0.3);
+  EXPECT_NEAR(vx("EKI", "0.4"), 0.4, 0.1);
+  EXPECT_LT(j["table_4_9"]["EKI"]["1.0"]["min_distance_mm"].get<double>(), 30.0);
 
   // Fig. 4.9. Every correction reaches the KR C4: EKI blends one approximated motion per
   // correction. A target that moves costs EKI and joint RSI time against knowing the final one

@@ -58,12 +58,48 @@ TEST(EkiNode, ReachesBlockTargetsWithExactPtp) {
   EXPECT_EQ(r.stop_reason.find("all trials done") != std::string::npos, true) << r.stop_reason;
 }
 
+const Json kStrokeScript = Json::array({{{"t", 1.0}, {"hit", 1.6}, {"p", {0.12, -0.25, 0.32}}, {"v", {1.0, 0, 0}}, {"flight", 1}},
+                                        {{"t", 1.22}, {"hit", 1.6}, {"p", {0.11, -0.28, 0.31}}, {"v", {1.0, 0, 0}}, {"flight", 1}},
+                                        {{"t", 1.32}, {"hit", 1.6}, {"p", {0.10, -0.30, 0.30}}, {"v", {1.0, 0, 0}}, {"flight", 1}}});
+
+TEST(EkiNode, ModelStrokePassesTheHittingPointWithTheWantedVelocity) {
+  const Eigen::Vector3d target(0.10, -0.30, 0.30);
+  // The final hitting point known from the first target on (the heuristic test below moves it).
+  const RunResult r = run_eki("virtual", 3.0,
+                              script_node(Json::array({{{"t", 1.0}, {"hit", 1.6}, {"p", {0.10, -0.30, 0.30}}, {"v", {1.0, 0, 0}}, {"flight", 1}},
+                                                       {{"t", 1.22}, {"hit", 1.6}, {"p", {0.10, -0.30, 0.30}}, {"v", {1.0, 0, 0}}, {"flight", 1}}})));
+  // 380 ms before the hit the preparation pose; the strike when the controller model says that
+  // any later would pass after the hitting time.
+  EXPECT_EQ(num(r.summary, "robot", "guesses"), 1);
+  EXPECT_EQ(num(r.summary, "robot", "strokes"), 1);
+  EXPECT_EQ(num(r.summary, "robot", "model_strokes"), 1);
+  // The model replays the simulated controller exactly (up to the wire's rounding).
+  EXPECT_GT(num(r.summary, "robot", "model_checks"), 100);
+  EXPECT_LT(num(r.summary, "robot", "model_error_max_deg"), 1e-4);
+  EXPECT_EQ(num(r.summary, "robot", "model_resyncs"), 0);
+  double when = 0;
+  Eigen::Vector3d v;
+  const double d = closest(target, 1.2, 2.2, &when, &v);
+  // 380 ms from the ready pose are too short for the full 1 m/s here (docs/robot.md); what the
+  // model predicted when it sent the strike is what the controller did.
+  EXPECT_LT(d, 0.03);
+  EXPECT_NEAR(when, 1.6, 0.03);
+  EXPECT_GT(v.x(), 0.5);
+  const auto cmds = events<InterfaceEvent>("probe", "robot.events", InterfaceEvent::Kind::kEkiCommand);
+  ASSERT_GE(cmds.size(), 3u);
+  const InterfaceEvent& stroke = cmds[cmds.size() - 1].command == InterfaceEvent::EkiCommand::kStroke ? cmds.back() : cmds[cmds.size() - 2];
+  EXPECT_EQ(stroke.command, InterfaceEvent::EkiCommand::kStroke);
+  EXPECT_EQ(stroke.stroke_source, InterfaceEvent::StrokeSource::kModel);
+  ASSERT_TRUE(stroke.predicted_position_error.has_value());
+  EXPECT_NEAR(*stroke.predicted_position_error, d, 0.003);
+  ASSERT_EQ(stroke.targets.size(), 1u);
+  EXPECT_FALSE(stroke.targets[0].approximate);
+  EXPECT_LT(stroke.targets[0].velocity_percent, 100.0);  // the strike's own PTP velocity
+}
+
 TEST(EkiNode, StrokePassesTheHittingPointWithApproximatePtp) {
   const Eigen::Vector3d target(0.10, -0.30, 0.30);
-  const RunResult r = run_eki("virtual", 3.0,
-                              script_node(Json::array({{{"t", 1.0}, {"hit", 1.6}, {"p", {0.12, -0.25, 0.32}}, {"v", {1.0, 0, 0}}, {"flight", 1}},
-                                                       {{"t", 1.22}, {"hit", 1.6}, {"p", {0.11, -0.28, 0.31}}, {"v", {1.0, 0, 0}}, {"flight", 1}},
-                                                       {{"t", 1.32}, {"hit", 1.6}, {"p", {0.10, -0.30, 0.30}}, {"v", {1.0, 0, 0}}, {"flight", 1}}})));
+  const RunResult r = run_eki("virtual", 3.0, script_node(kStrokeScript), {"nodes.robot.params.stroke=heuristic"});
   // 600 ms before the hit the strategy waits; 380 ms before it sends the first guess; 280 ms
   // before, the two-pose stroke.
   EXPECT_EQ(num(r.summary, "robot", "guesses"), 1);

@@ -13,6 +13,7 @@ add_library(topspin_kuka_lib STATIC
   src/rsi_client.cpp
   src/ptp_motion.cpp
   src/ptp_program.cpp
+  src/eki_motion_model.cpp
   src/joint_follower.cpp
   src/eki_protocol.cpp
   src/kuka_sim.cpp

@@ -19,7 +19,16 @@
 //                                               joint targets, and what for), target refused
 //                                               (why), returning, connect failed
 //   params    robot_address/port, transport, state_period, strategy (leads, corrections,
-//             heuristic, offsets), block_speed, return_delay, ready pose, limits, robot model
+//             heuristic, offsets), stroke (model | heuristic), the controller model
+//             (settings group eki_model: read latency, approximation fraction, overrides, axis
+//             lag), block_speed, return_delay, ready pose, limits, robot model
+//
+// stroke = model: the stroke's two targets are optimised with the controller model
+// (kuka/eki_motion_model.h, a replica of the KR C4's PTP execution fed with every command sent) so
+// that the predicted racket passes the hitting point at the hitting time with the wanted velocity;
+// the heuristic's poses are the start, and are sent when the optimum is not close enough.
+// The replica is checked against every state message (model_error_* in the summary) and
+// re-synchronised when it drifts further than model_resync_deg.
 //
 // After a stroke the robot returns to the ready pose return_delay after the hitting time. Every
 // target is checked before it is sent (finite, inside the position limits minus a margin, the
@@ -41,7 +50,12 @@
 
 #include "robot_events.h"
 #include "robot_nodes.h"
+#include <deque>
+
+#include <topspin/param_struct.h>
+
 #include "topspin/kuka/eki_client.h"
+#include "topspin/kuka/eki_motion_model.h"
 #include "topspin/kuka/eki_stroke.h"
 #include "topspin/robot/collision.h"
 #include "topspin/robot/motion_planner.h"
@@ -72,6 +86,34 @@ std::uint16_t free_port(bool tcp) {
   }
   ::close(fd);
   return ntohs(a.sin_port);
+}
+
+// The controller model's parameters, a settings group (eki_model.<name>) so that a graph sets the
+// calibrated values of its robot once. Limits and cycle come from the robot model and `cycle`.
+struct EkiModelParams {
+  using Options = EkiMotionModelOptions;
+  template <class Self, class V>
+  static void params(Self& o, V& v) {
+    v("read_latency", o.read_latency_s).unit("s").range(0, 1).doc("A command is read by the first controller cycle this long after it was sent.");
+    v("cycle_phase", o.cycle_phase_s).unit("s").range(0, 0.1).doc("The controller's cycles lie at cycle_phase + k * cycle on this node's clock.");
+    v("approximation_fraction", o.program.approximation_fraction).range(0.01, 0.99).doc("C_PTP: fraction of the leading axis' motion after which the next target is blended in.");
+    v("velocity_override", o.program.velocity_override).range(0.01, 1).doc("$OV_PRO on the axis velocity limits.");
+    v("acceleration_override", o.program.acceleration_override).range(0.01, 1).doc("Override on the axis acceleration limits.");
+    v("delay_cycles", o.tracking.delay_cycles).range(0, 50).doc("Cycles between a command and its effect on the axes.");
+    v("follower", o.tracking.model)
+        .choices(enum_choices<FollowerModel>({{FollowerModel::kNone, "none"}, {FollowerModel::kFirstOrder, "first_order"}, {FollowerModel::kSecondOrder, "second_order"}}))
+        .doc("Axis lag model after the delay.");
+    v("natural_frequency", o.tracking.natural_frequency_hz).unit("Hz").range(0.5, 200).doc("Second-order lag: natural frequency.");
+    v("damping", o.tracking.damping).range(0.1, 5).doc("Second-order lag: damping ratio.");
+    v("time_constant", o.tracking.time_constant_s).unit("s").range(0.0005, 1).doc("First-order lag: time constant.");
+  }
+};
+
+EkiMotionModelOptions model_options(const Params& p, const domain::RobotModel& robot) {
+  EkiMotionModelOptions o = param_group_as<EkiModelParams>(p, "eki_model");
+  o.cycle_s = p.real("cycle");
+  o.program.limits = robot.limits();
+  return o;
 }
 
 // The stroke strategy's options and the ready pose's joints for these parameters: the spec's rules
@@ -130,6 +172,16 @@ class KukaEkiNode final : public Node {
         .param(ParamSpec::real("before_time", d.before_time_s).unit("s").range(0, 2).doc("before_after: |v| * this before the point."))
         .param(ParamSpec::real("after_time", d.after_time_s).unit("s").range(0, 2).doc("before_after: |v| * this after the point."))
         .param(ParamSpec::real("min_offset", d.min_offset_m).unit("m").range(0.001, 1).doc("Smallest offset of the two poses."))
+        .param(ParamSpec::choice("stroke", "model", {"model", "heuristic"})
+                   .doc("model: the two stroke targets optimised with the controller model (eki_model.*) so that the racket "
+                        "passes the hitting point at the hitting time with the wanted velocity; heuristic: the two poses "
+                        "of `heuristic` as they are."))
+        .param(ParamSpec::real("model_accept_position", EkiStrokeOptimizerOptions{}.accept_position_m).unit("m").range(0.001, 1)
+                   .doc("stroke = model: the optimum is sent when the predicted racket passes this close to the target."))
+        .param(ParamSpec::real("model_accept_velocity", EkiStrokeOptimizerOptions{}.accept_velocity_mps).unit("m/s").range(0.01, 10)
+                   .doc("stroke = model: ... and this close to the wanted velocity."))
+        .param(ParamSpec::real("model_resync_deg", 0.5).unit("deg").range(0.001, 90)
+                   .doc("The controller model is reset to the measured axes when it deviates more than this."))
         .param(ParamSpec::real("block_speed", 0.05).unit("m/s").range(0, 1).doc("Slower targets are blocks: the pose itself, exact."))
         .param(ParamSpec::real("return_delay", 0.3).unit("s").range(0, 10).doc("Return to the ready pose this long after the hitting time."))
         .param(ParamSpec::boolean("home_on_connect", true).doc("Send the ready pose once connected."))
@@ -143,6 +195,7 @@ class KukaEkiNode final : public Node {
         .param(ParamSpec::real("virtual_wait", 2.0).unit("s").range(0.001, 60).doc("Virtual time: real-time bound on waiting for a state message."));
     domain_params::add_robot_model_params(s);
     domain_params::add_table_params(s, /*surface_z_supported=*/false);  // the collision model's table and net
+    add_param_group<EkiModelParams>(s, "eki_model");
     s.doc("See plugins/robot/kuka/include/topspin/kuka/eki_stroke.h, plugins/robot/krl/README.md and docs/robot.md.");
     s.rule([](const Params& p) {
       try {
@@ -155,6 +208,13 @@ class KukaEkiNode final : public Node {
       }
     });
     s.rule([](const Params& p) { (void)ready_joints(p, domain_params::robot_model_from_params(p)); });
+    s.rule([](const Params& p) {
+      try {
+        model_options(p, domain_params::robot_model_from_params(p)).validate();
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(std::string("eki_model: ") + e.what());
+      }
+    });
     return s;
   }
 
@@ -189,6 +249,14 @@ class KukaEkiNode final : public Node {
     o.receive_thread = realtime_;
     options_ = o;
     client_ = std::make_unique<EkiClient>(o);
+    model_options_ = model_options(p, *model_);  // checked by validation (spec rule)
+    use_model_ = p.text("stroke") == "model";
+    resync_rad_ = p.real("model_resync_deg") * M_PI / 180.0;
+    EkiStrokeOptimizerOptions so;
+    so.accept_position_m = p.real("model_accept_position");
+    so.accept_velocity_mps = p.real("model_accept_velocity");
+    so.position_margin_rad = std::max(so.position_margin_rad, o.position_margin_rad);
+    optimizer_ = std::make_unique<EkiStrokeOptimizer>(*model_, so, o.collides);
 
     ctx.on(kTargets, [this, &ctx](const msg::StrokeTarget& t, Time) { on_target(ctx, t); });
     ctx.on(kSetpoints, [this](const msg::JointSetpoint&, Time) { ++ignored_setpoints_; });
@@ -230,6 +298,14 @@ class KukaEkiNode final : public Node {
     ctx.report("ignored_setpoints", ignored_setpoints_);
     ctx.report("connect_failures", connect_failures_);
     ctx.report("state_wait_timeouts", wait_timeouts_);
+    ctx.report("model_strokes", model_strokes_);
+    ctx.report("model_strokes_accepted", model_strokes_accepted_);
+    ctx.report("strike_unreachable", strike_unreachable_);
+    ctx.report("heuristic_strokes", heuristic_strokes_);
+    ctx.report("model_error_max_deg", model_error_max_ * 180.0 / M_PI);
+    ctx.report("model_error_rms_deg", model_checks_ ? std::sqrt(model_error_sq_ / static_cast<double>(model_checks_)) * 180.0 / M_PI : 0.0);
+    ctx.report("model_checks", model_checks_);
+    ctx.report("model_resyncs", model_resyncs_);
   }
 
  private:
@@ -282,12 +358,67 @@ class KukaEkiNode final : public Node {
       ctx.log().warn("EKI command refused ({}): {}", why, r.message);
       return false;
     }
+    tell_model(ctx.now().to_seconds(), targets);
     e.kind = InterfaceEvent::Kind::kEkiCommand;
     e.seq = static_cast<std::int64_t>(r.seq);
-    for (const EkiJointTarget& x : targets) e.targets.push_back(EkiTarget{x.q, x.approximate});
+    for (const EkiJointTarget& x : targets) e.targets.push_back(EkiTarget{x.q, x.approximate, x.velocity_percent, x.acceleration_percent});
     e.message = why;
     event(ctx, std::move(e));
     return true;
+  }
+
+  // The controller model: every command sent goes to the replica (or waits for its first state).
+  void tell_model(double sent_s, const std::vector<EkiJointTarget>& targets) {
+    if (replica_) replica_->command(sent_s, to_program_targets(targets));
+    else early_commands_.push_back({sent_s, targets});
+  }
+
+  void advance_model(double now) {
+    if (!replica_) return;
+    for (const EkiModelSample& m : replica_->run_until(now)) {
+      history_.push_back(m);
+      if (history_.size() > 64) history_.pop_front();
+    }
+  }
+
+  // When the state message received now was sent by the controller: virtual time, the cycle of
+  // its state_period grid (as due_states counts them); real time, now.
+  double state_sent_time(double now) const {
+    if (realtime_) return now;
+    double best = now;
+    for (double k = std::floor(now / state_period_) + 1; k >= 0; --k) {
+      const double sent = std::ceil(k * state_period_ / cycle_ - 1e-9) * cycle_;
+      if (sent <= now + 1e-12) {
+        best = sent;
+        break;
+      }
+    }
+    return best;
+  }
+
+  // Compares the replica with a measured state; starts it at the first state.
+  void check_model(const EkiStateSample& s, double now) {
+    const double sent = state_sent_time(now);
+    if (!replica_) {
+      replica_.emplace(model_options_);
+      replica_->reset(s.axes, connected_at_);
+      for (const auto& [t, targets] : early_commands_) replica_->command(t, to_program_targets(targets));
+      early_commands_.clear();
+    }
+    advance_model(now);
+    for (auto it = history_.rbegin(); it != history_.rend(); ++it) {
+      if (std::abs(it->time_s - sent) > 0.25 * cycle_) continue;
+      const double e = (it->actual - s.axes).cwiseAbs().maxCoeff();
+      model_error_max_ = std::max(model_error_max_, e);
+      model_error_sq_ += e * e;
+      ++model_checks_;
+      if (e > resync_rad_ && !s.state.moving && replica_->idle()) {
+        replica_->reset(s.axes, now);
+        history_.clear();
+        ++model_resyncs_;
+      }
+      break;
+    }
   }
 
   void go_ready(NodeContext& ctx, InterfaceEvent::EkiCommand what, const std::string& why) {
@@ -318,6 +449,8 @@ class KukaEkiNode final : public Node {
     }
     if (t.flight != current_flight_) {
       strategy_->reset();
+      strike_phase_ = StrokePhase::kIdle;
+      latest_request_.reset();
       current_flight_ = t.flight;
     }
     const double now = ctx.now().to_seconds();
@@ -328,6 +461,19 @@ class KukaEkiNode final : public Node {
     req.racket_pose.linear() = tool_rotation_from_message(t.orientation);
     req.racket_pose.translation() = t.position;
     req.racket_velocity = t.velocity;
+    if (use_model_ && t.velocity.norm() >= block_speed_) {
+      std::string problem;
+      const kuka::StrokeRefusal bad = strategy_->refusal_for(req, &problem);
+      if (bad != kuka::StrokeRefusal::kNone) {
+        ++refused_;
+        if (refusal_events_++ < 200) refusal(ctx, t.flight, InterfaceEvent::EkiRefusal::kInvalidTarget, clip("refused: " + problem), bad);
+        return;
+      }
+      latest_request_ = req;
+      latest_flight_ = t.flight;
+      strike_step(ctx, req, t.flight);
+      return;
+    }
     const StrokePhase before = strategy_->phase();
     const kuka::StrokeDecision d = strategy_->update(req);
     if (d.refused) {
@@ -359,6 +505,10 @@ class KukaEkiNode final : public Node {
       x.acceleration_percent = acceleration_percent_;
     }
     InterfaceEvent e;
+    if (stroke && !block) {
+      e.stroke_source = InterfaceEvent::StrokeSource::kHeuristic;
+      ++heuristic_strokes_;
+    }
     e.flight = t.flight;
     e.hitting_time = req.hit_time_s;
     e.block = block;
@@ -374,6 +524,92 @@ class KukaEkiNode final : public Node {
       ++guesses_;
     } else {
       ++corrections_;
+    }
+  }
+
+  // How far a predicted stroke is from the wanted one, in units of the acceptance thresholds.
+  double score(const EkiStrokePrediction& p) const {
+    const EkiStrokeOptimizerOptions& o = optimizer_->options();
+    return p.position_error_m / o.accept_position_m + p.velocity_error_mps / o.accept_velocity_mps + p.normal_error_rad / o.accept_normal_rad +
+           (p.collides ? 100.0 : 0.0);
+  }
+
+  // stroke = model: the preparation pose as first guess and corrections, then the strike when the
+  // controller model says that sending it any later would pass the hitting point after the
+  // hitting time; its target and velocity optimised on the model.
+  void strike_step(NodeContext& ctx, StrokeRequest req, std::int64_t flight) {
+    if (strike_phase_ == StrokePhase::kStrokeSent || !replica_) return;
+    const double now = req.time_s, lead = req.hit_time_s - now;
+    if (strike_phase_ == StrokePhase::kIdle && lead > strategy_->options().first_guess_lead_s) return;
+    const auto latest = client_->latest_state();
+    const domain::JointVector near = latest ? latest->axes : ready_q_;
+    const std::optional<EkiStrike> st = optimizer_->strike(req, near, strike_margin_);
+    if (!st) {
+      // Unreachable, singular, or a pose beyond a limit or in collision: said once per flight.
+      ++strike_unreachable_;
+      if (flight != unreachable_flight_) {
+        unreachable_flight_ = flight;
+        ++refused_;
+        refusal(ctx, flight, InterfaceEvent::EkiRefusal::kUnreachable,
+                "unreachable: no strike through the hitting point (IK, a singularity, a position limit or a collision)");
+      }
+      return;
+    }
+    EkiJointTarget prep = st->preparation;
+    prep.velocity_percent = velocity_percent_;
+    prep.acceleration_percent = acceleration_percent_;
+    EkiJointTarget through = st->through;
+    through.velocity_percent = std::min(through.velocity_percent, velocity_percent_);
+    through.acceleration_percent = acceleration_percent_;
+    InterfaceEvent e;
+    e.flight = flight;
+    e.hitting_time = req.hit_time_s;
+    if (strike_phase_ == StrokePhase::kIdle) {
+      e.command = InterfaceEvent::EkiCommand::kFirstGuess;
+      if (send(ctx, {prep}, "preparation pose", std::move(e))) {
+        ++guesses_;
+        strike_phase_ = StrokePhase::kApproaching;
+        last_prep_ = model_->tool_in_table(prep.q).translation();
+        strike_corrections_ = 0;
+      }
+      return;
+    }
+    advance_model(now);
+    const double pass = optimizer_->pass_time(*replica_, req, {through}, lead + 0.3);
+    if (pass >= req.hit_time_s - 0.5 * cycle_ || lead <= min_strike_lead_) {
+      // The strike's target and velocity optimised on the model from where the controller is now
+      // (a two-target stroke, a pose before the hitting point approximated into it, measured
+      // worse in the rally: docs/robot.md).
+      const EkiStrokePlan plan = optimizer_->plan(*replica_, req, {through});
+      const bool better = score(plan.predicted) < score(plan.initial);
+      const EkiStrokePrediction& used = better ? plan.predicted : plan.initial;
+      e.command = InterfaceEvent::EkiCommand::kStroke;
+      e.stroke_source = InterfaceEvent::StrokeSource::kModel;
+      if (std::isfinite(used.position_error_m)) e.predicted_position_error = used.position_error_m;
+      if (std::isfinite(used.velocity_error_mps)) e.predicted_velocity_error = used.velocity_error_mps;
+      // A command the client refuses (a target too close to an obstacle) is not tried again every
+      // cycle: the strike alone is sent instead, or nothing.
+      bool sent = send(ctx, better ? plan.targets : std::vector<EkiJointTarget>{through}, "strike", e);
+      if (!sent && better) sent = send(ctx, {through}, "strike (the optimum was refused)", e);
+      strike_phase_ = StrokePhase::kStrokeSent;
+      sent_request_ = req;
+      return_at_ = req.hit_time_s + return_delay_;
+      stroke_flight_ = flight;
+      if (sent) {
+        ++strokes_;
+        ++model_strokes_;
+        if (plan.accepted && better) ++model_strokes_accepted_;
+      }
+      return;
+    }
+    const Eigen::Vector3d p = model_->tool_in_table(prep.q).translation();
+    if (strike_corrections_ < strategy_->options().max_corrections && (p - last_prep_).norm() >= strategy_->options().min_correction_m) {
+      e.command = InterfaceEvent::EkiCommand::kCorrection;
+      if (send(ctx, {prep}, "preparation pose, corrected", std::move(e))) {
+        ++corrections_;
+        ++strike_corrections_;
+        last_prep_ = p;
+      }
     }
   }
 
@@ -434,12 +670,22 @@ class KukaEkiNode final : public Node {
     const EkiClientStats st = client_->stats();
     if (st.states_received != last_received_) {
       last_received_ = st.states_received;
-      if (const auto s = client_->latest_state()) publish_state(ctx, *s, now);
+      if (const auto s = client_->latest_state()) {
+        check_model(*s, now);
+        publish_state(ctx, *s, now);
+      }
+    }
+    if (use_model_ && latest_request_ && strike_phase_ == StrokePhase::kApproaching && client_->connected()) {
+      StrokeRequest req = *latest_request_;
+      req.time_s = now;
+      if (req.hit_time_s > now) strike_step(ctx, req, latest_flight_);
     }
     if (return_at_ && now >= *return_at_) {
       return_at_.reset();
       completed_flight_ = stroke_flight_;
       strategy_->reset();
+      strike_phase_ = StrokePhase::kIdle;
+      latest_request_.reset();
       InterfaceEvent e;
       e.kind = InterfaceEvent::Kind::kReturning;
       e.flight = stroke_flight_;
@@ -468,6 +714,23 @@ class KukaEkiNode final : public Node {
 
   std::shared_ptr<const domain::RobotModel> model_;
   std::unique_ptr<ApproxPtpStrategy> strategy_;
+  // The controller model and the stroke optimiser on it.
+  EkiMotionModelOptions model_options_;
+  std::optional<EkiMotionModel> replica_;
+  std::vector<std::pair<double, std::vector<EkiJointTarget>>> early_commands_;
+  std::deque<EkiModelSample> history_;
+  std::unique_ptr<EkiStrokeOptimizer> optimizer_;
+  bool use_model_ = true;
+  double resync_rad_ = 0;
+  double model_error_max_ = 0, model_error_sq_ = 0;
+  std::int64_t model_checks_ = 0, model_resyncs_ = 0, model_strokes_ = 0, heuristic_strokes_ = 0;
+  StrokePhase strike_phase_ = StrokePhase::kIdle;
+  std::optional<StrokeRequest> latest_request_, sent_request_;
+  std::int64_t latest_flight_ = -1;
+  Eigen::Vector3d last_prep_ = Eigen::Vector3d::Zero();
+  int strike_corrections_ = 0;
+  double strike_margin_ = 0.03, min_strike_lead_ = 0.05;
+  std::int64_t model_strokes_accepted_ = 0, strike_unreachable_ = 0, unreachable_flight_ = -2;
   std::unique_ptr<EkiClient> client_;
   EkiClientOptions options_;
   bool realtime_ = false;

@@ -19,6 +19,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -142,10 +143,14 @@ struct PlannerEvent {
 struct EkiTarget {
   Joints joints = Joints::Zero();  // rad
   bool approximate = false;        // C_PTP: blended into the next
+  double velocity_percent = 100;   // PTP velocity, % of the axis limits
+  double acceleration_percent = 100;
   template <class Self, class V>
   static void fields(Self& s, V& v) {
     v("joints", s.joints, "rad");
     v("approximate", s.approximate);
+    v("velocity_percent", s.velocity_percent, "% of the axis limits");
+    v("acceleration_percent", s.acceleration_percent, "% of the axis limits");
   }
 };
 
@@ -212,6 +217,12 @@ struct InterfaceEvent {
   bool block = false;
   EkiRefusal eki_refusal = EkiRefusal::kNone;
   kuka::StrokeRefusal stroke_refusal = kuka::StrokeRefusal::kNone;
+  // A stroke: how its targets were found, and what the controller model predicts for them at the
+  // hitting time (racket to the target; racket velocity to the wanted one), when it predicted.
+  enum class StrokeSource : int { kNone = 0, kHeuristic = 1, kModel = 2 };
+  StrokeSource stroke_source = StrokeSource::kNone;
+  std::optional<double> predicted_position_error;  // m
+  std::optional<double> predicted_velocity_error;  // m/s
   std::string message;             // for people (the client's log line); never parsed
 
   template <class Self, class V>
@@ -240,6 +251,9 @@ struct InterfaceEvent {
     v("block", s.block);
     v("eki_refusal", s.eki_refusal, "0 none, 1 not connected, 2 invalid target, 3 unreachable, 4 client refused");
     v("stroke_refusal", s.stroke_refusal, "0 none, 1 not finite, 2 hitting time passed, 3 inside the table");
+    v("stroke_source", s.stroke_source, "0 none, 1 the two-pose heuristic, 2 optimised with the controller model");
+    v("predicted_position_error", s.predicted_position_error, "m, controller model");
+    v("predicted_velocity_error", s.predicted_velocity_error, "m/s, controller model");
     v("message", s.message, "for people");
   }
 };

@@ -29,10 +29,12 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "topspin/domain/robot_model.h"
 #include "topspin/kuka/eki_client.h"
+#include "topspin/kuka/eki_motion_model.h"
 
 namespace topspin::kuka {
 
@@ -104,6 +106,8 @@ class ApproxPtpStrategy {
   int corrections() const { return corrections_; }
   const ApproxPtpOptions& options() const { return options_; }
 
+  // Why `request` cannot be served (kNone when it can; *why in words).
+  StrokeRefusal refusal_for(const StrokeRequest& request, std::string* why) const { return check(request, why); }
   // The poses a stroke for `request` consists of (exposed for tests and experiments).
   std::vector<Eigen::Isometry3d> stroke_poses(const StrokeRequest& request) const;
   // The guess sent before the stroke: the first stroke pose.
@@ -117,6 +121,96 @@ class ApproxPtpStrategy {
   int corrections_ = 0;
   Eigen::Vector3d last_sent_ = Eigen::Vector3d::Zero();
 };
+
+// The stroke found with the controller model instead of the two-pose heuristic: the joint
+// targets of the stroke command (the first approximated, the second exact, each with its PTP
+// velocity) are optimised so that the model's racket passes the hitting point at the hitting time
+// with the wanted velocity and orientation (Levenberg-Marquardt on the model's prediction, from
+// the heuristic's poses). The dissertation's further work: "identify better position sequences to
+// achieve the specified velocity".
+struct EkiStrokeOptimizerOptions {
+  // Residual scales: an error of this size counts 1 (position m, velocity m/s, face normal rad,
+  // rotation about the normal rad, joint change from the heuristic's targets rad).
+  double position_scale_m = 0.002;
+  double velocity_scale_mps = 0.02;
+  double normal_scale_rad = 0.02;
+  double roll_scale_rad = 0.3;
+  double regularization_scale_rad = 1.0;
+  // Iterations of Levenberg-Marquardt. Default 25.
+  int max_iterations = 25;
+  // Lowest PTP velocity (percent of the axis limits) the optimiser may choose per target.
+  double min_velocity_percent = 5.0;
+  // Targets stay this far inside the position limits (rad).
+  double position_margin_rad = 0.02;
+  // The solution is used only when the predicted racket passes within these of the target
+  // (otherwise the heuristic's poses are sent).
+  double accept_position_m = 0.02;
+  double accept_velocity_mps = 0.3;
+  double accept_normal_rad = 0.05;
+  // Further starts when the heuristic's targets do not lead to an acceptable optimum: the two
+  // poses |v| * before and |v| * after from the hitting point along the wanted velocity (s).
+  std::vector<std::pair<double, double>> start_offsets_s = {{0.05, 0.05}, {0.15, 0.15}, {0.2, 0.05}, {0.05, 0.2}};
+
+  void validate() const;  // throws std::invalid_argument
+};
+
+struct EkiStrokePrediction {
+  double position_error_m = 0;    // racket centre to the target at the hitting time
+  double velocity_error_mps = 0;  // racket velocity to the wanted one
+  double normal_error_rad = 0;    // face normal to the wanted one
+  bool collides = false;          // a predicted cycle comes closer than the margin to an obstacle
+  std::string collision;          // which, when it does
+};
+
+struct EkiStrokePlan {
+  std::vector<EkiJointTarget> targets;  // the stroke command (velocity percent rounded as on the wire)
+  EkiStrokePrediction predicted;        // what the model predicts for them
+  EkiStrokePrediction initial;          // ... and for the heuristic's targets it started from
+  int iterations = 0;                   // Levenberg-Marquardt iterations, all starts together
+  int starts = 0;                       // starts tried
+  bool accepted = false;                // within the accept_* thresholds, no collision
+};
+
+// A strike from a preparation pose: the racket at the hitting point with the wanted velocity on
+// the joint-space line through it (q_hit + s * J^-1 (v, 0)), a PTP from `preparation` at rest to
+// `through` at the velocity percent that cruises at ds/dt = 1 (Appendix A's preparation pose and
+// hit, with the distances and the velocity from the axis limits instead of fixed times).
+struct EkiStrike {
+  EkiJointTarget preparation;  // approximated
+  EkiJointTarget through;      // exact, beyond the hitting point
+  JointVector hit_q = JointVector::Zero();
+};
+
+class EkiStrokeOptimizer {
+ public:
+  EkiStrokeOptimizer(const domain::RobotModel& robot, EkiStrokeOptimizerOptions options, CollisionPredicate collides = {});
+
+  // The stroke for `request` if it is sent at request.time_s to a controller in the state
+  // `model` holds (advanced to request.time_s), optimised from `initial` (1 or 2 targets).
+  EkiStrokePlan plan(const EkiMotionModel& model, const StrokeRequest& request,
+                     const std::vector<EkiJointTarget>& initial) const;
+  // The strike for a request (joints nearest q_near), `margin_s` of cruising before and after
+  // the hitting point; nullopt when the point is unreachable, singular, or a pose breaks a
+  // position limit or collides.
+  std::optional<EkiStrike> strike(const StrokeRequest& request, const JointVector& q_near, double margin_s) const;
+  // When the model's racket comes closest to the hitting point if `targets` are sent at
+  // request.time_s (within horizon_s); infinity when the model has no cycle in that time.
+  double pass_time(const EkiMotionModel& model, const StrokeRequest& request, const std::vector<EkiJointTarget>& targets,
+                   double horizon_s) const;
+  const EkiStrokeOptimizerOptions& options() const { return options_; }
+  // The model's prediction for `targets` sent at request.time_s.
+  EkiStrokePrediction predict(const EkiMotionModel& model, const StrokeRequest& request,
+                              const std::vector<EkiJointTarget>& targets) const;
+
+ private:
+  const domain::RobotModel& robot_;
+  EkiStrokeOptimizerOptions options_;
+  CollisionPredicate collides_;
+};
+
+// The targets of a command as the controller's program executes them (the percentages rounded
+// as the wire encodes them), for EkiMotionModel::command.
+std::vector<PtpProgramTarget> to_program_targets(const std::vector<EkiJointTarget>& targets);
 
 // Joint targets for EkiClient::send() from racket poses, solving the inverse kinematics nearest
 // `q_near` (each target seeds the next). nullopt and *why when a pose is unreachable.
