@@ -34,7 +34,7 @@ struct PtpProgramTarget {
 };
 
 struct PtpProgramOptions {
-  domain::JointLimits limits;
+  domain::JointLimits limits = domain::kr6r900sixx_joint_limits();
   // C_PTP: fraction of the leading axis' motion after which the next target is blended in.
   double approximation_fraction = 0.5;
   // Program overrides on the axis limits ($OV_PRO), (0, 1].
