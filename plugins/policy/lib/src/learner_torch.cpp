@@ -17,6 +17,11 @@
 namespace topspin::policy {
 namespace {
 
+// A saved policy refused, with the file and the reason: passed on as it is by the outer handlers.
+struct PolicyRefused : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 using nlohmann::json;
 const auto kF64 = torch::TensorOptions().dtype(torch::kFloat64);
 
@@ -539,9 +544,7 @@ void Learner::save(const std::string& path) const { write_file_bytes_atomic(path
 
 std::unique_ptr<Learner> Learner::from_archive(const PolicyArchive& a, const LearnerOptions* expected,
                                                const std::string& source) {
-  auto fail = [&](const std::string& why) -> std::runtime_error {
-    return std::runtime_error("saved policy " + source + " refused: " + why);
-  };
+  auto fail = [&](const std::string& why) -> PolicyRefused { return PolicyRefused("saved policy " + source + " refused: " + why); };
   LearnerOptions o;
   try {
     o = options_from_json(a.text("options"));
@@ -674,10 +677,10 @@ std::unique_ptr<Learner> Learner::from_archive(const PolicyArchive& a, const Lea
     std::istringstream rs(meta.at("rng").get<std::string>());
     rs >> m.rng;
     if (!rs) throw fail("its generator state is malformed");
+  } catch (const PolicyRefused&) {
+    throw;  // already says which file and why
   } catch (const std::runtime_error& e) {
-    const std::string what = e.what();
-    if (what.rfind("saved policy ", 0) == 0) throw;
-    throw fail(what);
+    throw fail(e.what());
   } catch (const std::exception& e) {
     throw fail(std::string("malformed metadata: ") + e.what());
   }
