@@ -578,8 +578,8 @@ class KukaEkiNode final : public Node {
     const double pass = optimizer_->pass_time(*replica_, req, {through}, lead + 0.3);
     if (pass >= req.hit_time_s - 0.5 * cycle_ || lead <= min_strike_lead_) {
       // The strike's target and velocity optimised on the model from where the controller is now
-      // (a two-target stroke, a pose before the hitting point approximated into it, measured
-      // worse in the rally: docs/robot.md).
+      // (a two-target stroke, a pose before the hitting point approximated into the strike's
+      // target, was measured no better, also only where the strike alone would miss: docs/robot.md).
       const EkiStrokePlan plan = optimizer_->plan(*replica_, req, {through});
       const bool better = score(plan.predicted) < score(plan.initial);
       const EkiStrokePrediction& used = better ? plan.predicted : plan.initial;
