@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -127,6 +128,48 @@ TEST(RobotCli, ARunEndingOnTheControllersStopExits1AsStopped) {
   EXPECT_NE(reason.find("node 'robot' requested a safety stop: RSI: no datagram from the controller"), std::string::npos) << reason;
   EXPECT_EQ(s["controller"]["status"], "stopped");
   EXPECT_LT(s["planner"]["strokes_completed"].get<int>(), 5);  // the graph plays 5 strokes in 8 s
+}
+
+
+// The number right after `prefix` in the command's output (NaN when missing).
+double number_after(const std::string& text, const std::string& prefix) {
+  const std::size_t at = text.find(prefix);
+  return at == std::string::npos ? NAN : std::stod(text.substr(at + prefix.size()));
+}
+double yaml_number(const std::string& text, const std::string& key) { return number_after(text, key + ": "); }
+
+TEST(RobotCli, CalibrateEkiFitsTheControllerModelToARecordedRun) {
+  // A recorded EKI run against a controller that blends at 35 % of a motion (default 50 %) with
+  // 80 % of its acceleration: calibrate-eki replays the recorded commands through the model and
+  // finds those values again (docs/robot.md "EKI: the model stroke").
+  const std::string dir = std::string(TOPSPIN_BINARY_DIR) + "/tests/robot_nodes_cli_eki_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  const Result run = topspin("run " + std::string(TOPSPIN_SOURCE_DIR) + "/graphs/robot_eki_sim.yaml --quiet --log-level off --out " + dir +
+                             " --record --set nodes.robot.params.robot_port=0 --set nodes.controller.params.approximation_fraction=0.35" +
+                             " --set nodes.controller.params.acceleration_override=0.8");
+  ASSERT_EQ(run.status, 0) << run.err;
+  const Result r = topspin("calibrate-eki " + dir + "/recording.mcap");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("settings:\n  eki_model:\n"), std::string::npos) << r.out;
+  EXPECT_NEAR(yaml_number(r.out, "approximation_fraction"), 0.35, 0.03) << r.out;
+  EXPECT_NEAR(yaml_number(r.out, "acceleration_override"), 0.8, 0.08) << r.out;
+  EXPECT_GT(yaml_number(r.out, "velocity_override"), 0.9) << r.out;
+  // "before X deg, after Y / Z deg": the fit must shrink the model's error several times.
+  const double before = number_after(r.out, "before "), after = number_after(r.out, "after ");
+  EXPECT_GT(before, 1.0) << r.out;
+  EXPECT_LT(after, 0.25 * before) << r.out;
+  // A recording without EKI commands (the RSI graph) and a missing file are refused.
+  const std::string rsi = dir + "_rsi";
+  std::filesystem::remove_all(rsi);
+  ASSERT_EQ(topspin("run " + std::string(TOPSPIN_SOURCE_DIR) + "/graphs/robot_rsi_sim.yaml --quiet --log-level off --duration 1 --out " + rsi +
+                    " --record --set nodes.robot.params.listen_port=0").status,
+            0);
+  const Result none = topspin("calibrate-eki " + rsi + "/recording.mcap");
+  EXPECT_EQ(none.status, 2);
+  EXPECT_NE(none.err.find("EKI commands"), std::string::npos) << none.err;
+  EXPECT_EQ(topspin("calibrate-eki /nonexistent.mcap").status, 2);
+  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(rsi);
 }
 
 }  // namespace

@@ -8,7 +8,8 @@
 //   robot/KukaSimulator     kuka_simulator_node.cpp     the KR C4 controller simulator
 //   robot/MotionExperiment  motion_experiment_node.cpp  the chapter 4.5 experiments
 // This file holds the plugin's one TOPSPIN_PLUGIN block: the plugin's own message type and the
-// CLI command `topspin otg` (plugins/robot/lib/include/topspin/robot/otg_command.h).
+// CLI commands `topspin otg` (plugins/robot/lib/include/topspin/robot/otg_command.h) and
+// `topspin calibrate-eki` (calibrate_eki_command.cpp).
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -19,8 +20,15 @@
 #include "robot_nodes.h"
 #include "topspin/robot/otg_command.h"
 
+namespace topspin::robot::nodes {
+int calibrate_eki_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);  // calibrate_eki_command.cpp
+}
+
 TOPSPIN_PLUGIN("robot", TOPSPIN_VERSION_STRING) {
   registry.add_message<topspin::robot::nodes::KukaLink>();
+  registry.add_command("calibrate-eki",
+                       "fit robot/KukaEki's controller model (settings.eki_model) to a recorded EKI run (topspin calibrate-eki --help)",
+                       topspin::robot::nodes::calibrate_eki_command);
   registry.add_command(
       "otg", "online trajectory generation cases as JSON lines (stdin or FILE) -> results",
       [](const std::vector<std::string>& args, std::ostream& out, std::ostream& err) -> int {

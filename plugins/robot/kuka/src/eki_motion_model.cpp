@@ -162,50 +162,55 @@ EkiCalibrationResult calibrate_eki_model(const EkiMotionModelOptions& start, con
   sync();
   double f = cost(best);
   r.initial_rms_error_rad = f;
-  // The dead time first, jointly (the read latency and the axes' pure delay trade against each
-  // other and dominate the error), then every parameter.
-  {
-    const double l0 = best.read_latency_s;
-    const int d0 = best.tracking.delay_cycles;
-    double bl = l0, bd = d0;
-    for (int d = 0; d <= 8; ++d) {
-      for (int c = 0; c <= 12; ++c) {
-        best.read_latency_s = c * best.cycle_s;
-        best.tracking.delay_cycles = d;
-        const double ft = cost(best);
-        if (ft < f - 1e-12) {
-          f = ft;
-          bl = best.read_latency_s;
-          bd = d;
+  // Two passes: the second starts its dead-time grid from the first's other parameters.
+  const std::vector<Knob> initial_knobs = knobs;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (std::size_t k = 0; k < knobs.size(); ++k) knobs[k].step = initial_knobs[k].step / (pass + 1);
+    // The dead time first, jointly (the read latency and the axes' pure delay trade against each
+    // other and dominate the error), then every parameter.
+    {
+      const double l0 = best.read_latency_s;
+      const int d0 = best.tracking.delay_cycles;
+      double bl = l0, bd = d0;
+      for (int d = 0; d <= 8; ++d) {
+        for (int c = 0; c <= 12; ++c) {
+          best.read_latency_s = c * best.cycle_s;
+          best.tracking.delay_cycles = d;
+          const double ft = cost(best);
+          if (ft < f - 1e-12) {
+            f = ft;
+            bl = best.read_latency_s;
+            bd = d;
+          }
         }
       }
-    }
-    best.read_latency_s = bl;
-    delay = bd;
-    sync();
-  }
-  // Coordinate scans: each parameter over a grid across its range with the others fixed, the
-  // best kept; then the grid narrows around it. A scan (not a gradient) because the controller's
-  // decisions (which cycle reads a command, when a blend starts) make the error piecewise.
-  for (int round = 0; round < 16; ++round) {
-    for (Knob& k : knobs) {
-      const double span = k.step * 4;
-      const double centre = *k.value;
-      double best_value = centre;
-      for (int g = -4; g <= 4; ++g) {
-        const double trial = std::clamp(centre + span * g / 4.0, k.lo, k.hi);
-        if (g == 0 || trial == centre) continue;
-        *k.value = trial;
-        sync();
-        const double ft = cost(best);
-        if (ft < f - 1e-12) {
-          f = ft;
-          best_value = trial;
-        }
-      }
-      *k.value = best_value;
+      best.read_latency_s = bl;
+      delay = bd;
       sync();
-      k.step = std::max(k.min_step, k.step * 0.7);
+    }
+    // Coordinate scans: each parameter over a grid across its range with the others fixed, the
+    // best kept; then the grid narrows around it. A scan (not a gradient) because the controller's
+    // decisions (which cycle reads a command, when a blend starts) make the error piecewise.
+    for (int round = 0; round < 16; ++round) {
+      for (Knob& k : knobs) {
+        const double span = k.step * 4;
+        const double centre = *k.value;
+        double best_value = centre;
+        for (int g = -4; g <= 4; ++g) {
+          const double trial = std::clamp(centre + span * g / 4.0, k.lo, k.hi);
+          if (g == 0 || trial == centre) continue;
+          *k.value = trial;
+          sync();
+          const double ft = cost(best);
+          if (ft < f - 1e-12) {
+            f = ft;
+            best_value = trial;
+          }
+        }
+        *k.value = best_value;
+        sync();
+        k.step = std::max(k.min_step, k.step * 0.7);
+      }
     }
   }
   r.options = best;
