@@ -238,12 +238,15 @@ EkiStrokePrediction EkiStrokeOptimizer::predict(const EkiMotionModel& model, con
   const Eigen::Vector3d n = pose.linear().col(0), nt = r.racket_pose.linear().col(0);  // tool x = face normal
   p.normal_error_rad = std::acos(std::clamp(n.dot(nt), -1.0, 1.0));
   if (collides_) {
+    // The predicted path up to the hit, and the targets themselves (the controller goes on to the
+    // last one after the hit, and the client refuses a target in collision).
     for (const EkiModelSample& s : at.samples) {
       if (collides_(s.actual, &p.collision)) {
         p.collides = true;
         break;
       }
     }
+    for (std::size_t i = 0; i < targets.size() && !p.collides; ++i) p.collides = collides_(targets[i].q, &p.collision);
   }
   return p;
 }

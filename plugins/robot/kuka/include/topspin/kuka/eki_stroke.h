@@ -158,7 +158,7 @@ struct EkiStrokePrediction {
   double position_error_m = 0;    // racket centre to the target at the hitting time
   double velocity_error_mps = 0;  // racket velocity to the wanted one
   double normal_error_rad = 0;    // face normal to the wanted one
-  bool collides = false;          // a predicted cycle comes closer than the margin to an obstacle
+  bool collides = false;          // a predicted cycle up to the hit, or a target, comes closer than the margin to an obstacle
   std::string collision;          // which, when it does
 };
 
