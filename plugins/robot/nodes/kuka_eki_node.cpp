@@ -385,16 +385,16 @@ class KukaEkiNode final : public Node {
   // its state_period grid (as due_states counts them); real time, now.
   double state_sent_time(double now) const {
     if (realtime_) return now;
-    double best = now;
     for (double k = std::floor(now / state_period_) + 1; k >= 0; --k) {
-      const double sent = std::ceil(k * state_period_ / cycle_ - 1e-9) * cycle_;
-      if (sent <= now + 1e-12) {
-        best = sent;
-        break;
-      }
+      const double sent = state_send_time(k);
+      if (sent <= now + 1e-12) return sent;
     }
-    return best;
+    return now;
   }
+
+  // Virtual time: when the simulator sends the k-th state message, at its first step (a multiple
+  // of cycle) at or after k * state_period.
+  double state_send_time(double k) const { return std::ceil(k * state_period_ / cycle_ - 1e-9) * cycle_; }
 
   // Compares the replica with a measured state; starts it at the first state.
   void check_model(const EkiStateSample& s, double now) {
@@ -527,13 +527,6 @@ class KukaEkiNode final : public Node {
     }
   }
 
-  // How far a predicted stroke is from the wanted one, in units of the acceptance thresholds.
-  double score(const EkiStrokePrediction& p) const {
-    const EkiStrokeOptimizerOptions& o = optimizer_->options();
-    return p.position_error_m / o.accept_position_m + p.velocity_error_mps / o.accept_velocity_mps + p.normal_error_rad / o.accept_normal_rad +
-           (p.collides ? 100.0 : 0.0);
-  }
-
   // stroke = model: the preparation pose as first guess and corrections, then the strike when the
   // controller model says that sending it any later would pass the hitting point after the
   // hitting time; its target and velocity optimised on the model.
@@ -581,7 +574,7 @@ class KukaEkiNode final : public Node {
       // (a two-target stroke, a pose before the hitting point approximated into the strike's
       // target, was measured no better, also only where the strike alone would miss: docs/robot.md).
       const EkiStrokePlan plan = optimizer_->plan(*replica_, req, {through});
-      const bool better = score(plan.predicted) < score(plan.initial);
+      const bool better = optimizer_->score(plan.predicted) < optimizer_->score(plan.initial);
       const EkiStrokePrediction& used = better ? plan.predicted : plan.initial;
       e.command = InterfaceEvent::EkiCommand::kStroke;
       e.stroke_source = InterfaceEvent::StrokeSource::kModel;
@@ -646,8 +639,7 @@ class KukaEkiNode final : public Node {
     std::size_t n = 0;
     const double first = std::floor(prev / state_period_) + 1;
     for (double k = std::max(first - 2, 0.0);; ++k) {
-      const double g = k * state_period_;
-      const double sent = std::ceil(g / cycle_ - 1e-9) * cycle_;
+      const double sent = state_send_time(k);
       if (sent > now + 1e-12) break;
       if (sent > prev + 1e-12 && sent > connected_at_ + 1e-12) ++n;
     }

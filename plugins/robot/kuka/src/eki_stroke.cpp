@@ -348,10 +348,7 @@ EkiStrokePlan EkiStrokeOptimizer::plan(const EkiMotionModel& model, const Stroke
     }
     return cost;
   };
-  auto good = [&](const EkiStrokePrediction& p) {
-    return !p.collides && p.position_error_m <= options_.accept_position_m && p.velocity_error_mps <= options_.accept_velocity_mps &&
-           p.normal_error_rad <= options_.accept_normal_rad;
-  };
+  auto good = [&](const EkiStrokePrediction& p) { return acceptable(p); };
   // Starts: the given targets; for a two-target stroke also poses before and after the hitting
   // point at other distances along the wanted velocity (the optimum's basin depends on where the
   // blend happens).
@@ -389,6 +386,16 @@ EkiStrokePlan EkiStrokeOptimizer::plan(const EkiMotionModel& model, const Stroke
   out.predicted = predict(model, r, out.targets);
   out.accepted = good(out.predicted);
   return out;
+}
+
+bool EkiStrokeOptimizer::acceptable(const EkiStrokePrediction& p) const {
+  return !p.collides && p.position_error_m <= options_.accept_position_m && p.velocity_error_mps <= options_.accept_velocity_mps &&
+         p.normal_error_rad <= options_.accept_normal_rad;
+}
+
+double EkiStrokeOptimizer::score(const EkiStrokePrediction& p) const {
+  return p.position_error_m / options_.accept_position_m + p.velocity_error_mps / options_.accept_velocity_mps +
+         p.normal_error_rad / options_.accept_normal_rad + (p.collides ? 100.0 : 0.0);
 }
 
 std::optional<EkiStrike> EkiStrokeOptimizer::strike(const StrokeRequest& r, const JointVector& q_near, double margin_s) const {

@@ -197,7 +197,11 @@ class EkiStrokeOptimizer {
   // request.time_s (within horizon_s); infinity when the model has no cycle in that time.
   double pass_time(const EkiMotionModel& model, const StrokeRequest& request, const std::vector<EkiJointTarget>& targets,
                    double horizon_s) const;
-  const EkiStrokeOptimizerOptions& options() const { return options_; }
+  // Within every accept_* threshold and free of collisions.
+  bool acceptable(const EkiStrokePrediction& prediction) const;
+  // How far a prediction is from the wanted stroke, in units of the accept_* thresholds (a
+  // collision adds 100): for choosing between two predictions.
+  double score(const EkiStrokePrediction& prediction) const;
   // The model's prediction for `targets` sent at request.time_s.
   EkiStrokePrediction predict(const EkiMotionModel& model, const StrokeRequest& request,
                               const std::vector<EkiJointTarget>& targets) const;
