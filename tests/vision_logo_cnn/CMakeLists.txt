@@ -7,7 +7,7 @@ endif()
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 topspin_add_test(vision_logo_cnn_test
   SOURCES logo_cnn_test.cpp
-  LIBRARIES topspin_logo_cnn_commands_lib opencv_imgcodecs
+  LIBRARIES topspin_logo_cnn_commands_lib opencv_imgcodecs nlohmann_json::nlohmann_json
   LABELS vision_logo)
 # The model file tests write foreign and damaged archives with libtorch itself.
 topspin_add_test(vision_logo_cnn_model_file_test

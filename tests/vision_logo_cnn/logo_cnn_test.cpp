@@ -2,14 +2,19 @@
 // sign and to the pose of a hidden logo), the two pose representations, the quarter-turn
 // augmentation against the crop's view frame convention, batched inference equal to one crop at
 // a time, a tiny network that beats chance on visibility and logo position after seconds of
-// training on a few hundred rendered crops, training deterministic on one thread, rendering
+// training on a few hundred rendered crops, training deterministic on one thread, training
+// continued from a model (train(crops, initial, ...) and `spin-train --init`), rendering
 // independent of its threads, and the committed model's accuracy on fresh rendered crops.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <numbers>
 #include <random>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "logo_cnn_test_util.h"
 #include "topspin/domain/ball_logo.h"
@@ -320,6 +325,83 @@ TEST(Training, IsDeterministicForASeedOnOneThread) {
   EXPECT_EQ(a, b);
   t.seed = 9;
   EXPECT_NE(a, train(crops, n, t).model.raw_outputs(probe));
+}
+
+// train(crops, initial, ...) continues the initial model's weights and batch-norm statistics:
+// at a negligible learning rate the continued network answers as the initial one does (a new
+// network does not), the result is reproducible, and the initial model itself is not changed.
+TEST(Training, ContinuesACopyOfAnInitialModel) {
+  set_torch_threads(1);
+  const auto crops = synthetic_set(120, 5);
+  TrainingConfig t;
+  t.epochs = 3;
+  t.batch = 16;
+  t.learning_rate = 3e-3;
+  t.seed = 11;
+  const TrainingResult first = train(crops, tiny_network(), t);
+  std::vector<cv::Mat> probe;
+  for (int i = 0; i < 8; ++i) probe.push_back(crops[static_cast<std::size_t>(i)].image);
+  const auto before = first.model.raw_outputs(probe);
+
+  TrainingConfig more = t;
+  more.epochs = 1;
+  more.learning_rate = 1e-8;
+  const TrainingResult cont = train(crops, first.model, more);
+  const TrainingResult fresh = train(crops, tiny_network(), more);
+  auto max_diff = [&](const std::vector<std::vector<float>>& o) {
+    double d = 0;
+    for (std::size_t i = 0; i < o.size(); ++i)
+      for (std::size_t j = 0; j < o[i].size(); ++j) d = std::max(d, std::abs(double(o[i][j]) - before[i][j]));
+    return d;
+  };
+  const double d_cont = max_diff(cont.model.raw_outputs(probe)), d_fresh = max_diff(fresh.model.raw_outputs(probe));
+  std::printf("largest output difference from the initial model: continued %.5f, new network %.5f\n", d_cont, d_fresh);
+  EXPECT_EQ(first.model.raw_outputs(probe), before);
+  EXPECT_TRUE(cont.model.config().differences(first.model.config()).empty());
+  EXPECT_GT(d_fresh, 0.1);
+  EXPECT_LT(d_cont, 0.25 * d_fresh);
+  EXPECT_NEAR(cont.history.back().validation.loss, first.history.back().validation.loss,
+              0.02 * first.history.back().validation.loss);
+  EXPECT_EQ(cont.model.raw_outputs(probe), train(crops, first.model, more).model.raw_outputs(probe));
+}
+
+// `spin-train --init`: refuses, before rendering, a model of another architecture than the
+// command's options (naming the option, the file and the difference), and continues one of the
+// same architecture, the record naming the initial model and the run that made it.
+TEST(SpinTrain, InitContinuesAModelOfTheSameArchitectureAndRecordsTheChain) {
+  set_torch_threads(1);
+  const auto dir = temp_dir("spin_train_init");
+  const std::string a = (dir / "a.pt").string(), b = (dir / "b.pt").string();
+  const std::vector<std::string> tiny = {"--width", "8", "--fc", "32", "--crops", "40", "--epochs", "1",
+                                         "--batch", "8", "--threads", "1", "--quiet"};
+  auto run = [&](std::vector<std::string> args, std::string& err_text) {
+    args.insert(args.end(), tiny.begin(), tiny.end());
+    std::ostringstream out, err;
+    const int rc = spin_train_command(args, out, err);
+    err_text = err.str();
+    return rc;
+  };
+  std::string err;
+  ASSERT_EQ(run({"--out", a, "--seed", "3"}, err), 0) << err;
+  ASSERT_EQ(run({"--out", b, "--seed", "4", "--init", a}, err), 0) << err;
+  std::ifstream f(record_path_for(b));
+  const nlohmann::json record = nlohmann::json::parse(f);
+  ASSERT_TRUE(record.contains("init")) << record.dump();
+  EXPECT_EQ(record["init"]["model"], a);
+  EXPECT_EQ(record["init"]["arguments"].get<std::string>().rfind("--out " + a + " --seed 3", 0), 0u) << record["init"];
+  EXPECT_TRUE(record["init"].contains("validation"));
+  EXPECT_FALSE(record["init"].contains("init"));
+  EXPECT_EQ(LogoCnn::load(b).config().base_width, 8);
+
+  // The default architecture (width 16, FC 128) is not a's.
+  std::ostringstream out, err2;
+  const std::string c = (dir / "c.pt").string();
+  EXPECT_EQ(spin_train_command({"--init", a, "--out", c, "--crops", "40", "--epochs", "1", "--quiet"}, out, err2), 2);
+  EXPECT_NE(err2.str().find("--init: " + a), std::string::npos) << err2.str();
+  EXPECT_NE(err2.str().find("base_width"), std::string::npos) << err2.str();
+  EXPECT_FALSE(std::filesystem::exists(c));
+  EXPECT_EQ(run({"--out", c, "--init", (dir / "absent.pt").string()}, err), 2);
+  EXPECT_NE(err.find("absent.pt: no such model file"), std::string::npos) << err;
 }
 
 TEST(RenderedCrops, DependOnTheSeedNotOnTheThreads) {

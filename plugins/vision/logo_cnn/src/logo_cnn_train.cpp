@@ -1,4 +1,5 @@
-// Training of the logo CNN (logo_cnn.h train()): seeded split into training and validation
+// Training of the logo CNN (logo_cnn.h train(), of a new network or continuing a copy of a
+// trained one, the same way): seeded split into training and validation
 // crops, minibatches with the augmentation (quarter turns about the view axis with the label
 // turned alike, Gaussian pixel noise), the conditional loss, Adam or SGD with a warm-up and a
 // cosine decay of the learning rate, validation metrics per epoch.
@@ -36,10 +37,10 @@ void set_learning_rate(torch::optim::Optimizer& opt, double lr, bool adam) {
   }
 }
 
-}  // namespace
-
-TrainingResult train(const std::vector<LabelledCrop>& crops, const NetworkConfig& network, const TrainingConfig& training,
-                     const std::function<void(const EpochReport&)>& on_epoch, const std::function<void(int, int)>& on_batch) {
+// Both train()s: `initial` null trains a new network of `network`, else a copy of it.
+TrainingResult train_from(const std::vector<LabelledCrop>& crops, const NetworkConfig& network, const LogoCnn* initial,
+                          const TrainingConfig& training, const std::function<void(const EpochReport&)>& on_epoch,
+                          const std::function<void(int, int)>& on_batch) {
   if (const std::string bad = network.validate(); !bad.empty()) throw std::invalid_argument("network: " + bad);
   if (const std::string bad = training.validate(); !bad.empty()) throw std::invalid_argument("training: " + bad);
   const int size = network.input_size;
@@ -62,6 +63,15 @@ TrainingResult train(const std::vector<LabelledCrop>& crops, const NetworkConfig
   TrainingResult result{LogoCnn(network, splitmix(training.seed)), {}, static_cast<int>(train_idx.size()),
                         static_cast<int>(validation.size())};
   LogoNet& net = LogoCnnAccess::net(result.model);
+  if (initial) {
+    // Parameters and buffers (batch-norm statistics) by their dotted names: the same
+    // architecture has the same names and shapes.
+    torch::NoGradGuard no_grad;
+    const LogoNet& from = LogoCnnAccess::net(*initial);
+    const auto src_p = from->named_parameters(true), src_b = from->named_buffers(true);
+    for (auto& p : net->named_parameters(true)) p.value().copy_(src_p[p.key()]);
+    for (auto& b : net->named_buffers(true)) b.value().copy_(src_b[b.key()]);
+  }
   // Dropout draws from torch's process-wide generator: seeded too, for a reproducible run.
   torch::manual_seed(splitmix(training.seed + 1));
   const bool adam = training.optimizer == "adam";
@@ -153,6 +163,18 @@ TrainingResult train(const std::vector<LabelledCrop>& crops, const NetworkConfig
   net->eval();
   LogoCnnAccess::impl(result.model)->training_json = training.to_json();
   return result;
+}
+
+}  // namespace
+
+TrainingResult train(const std::vector<LabelledCrop>& crops, const NetworkConfig& network, const TrainingConfig& training,
+                     const std::function<void(const EpochReport&)>& on_epoch, const std::function<void(int, int)>& on_batch) {
+  return train_from(crops, network, nullptr, training, on_epoch, on_batch);
+}
+
+TrainingResult train(const std::vector<LabelledCrop>& crops, const LogoCnn& initial, const TrainingConfig& training,
+                     const std::function<void(const EpochReport&)>& on_epoch, const std::function<void(int, int)>& on_batch) {
+  return train_from(crops, initial.config(), &initial, training, on_epoch, on_batch);
 }
 
 }  // namespace topspin::logo_cnn

@@ -14,6 +14,7 @@
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -246,7 +247,7 @@ int spin_train_command(const std::vector<std::string>& args, std::ostream& out, 
   TrainingConfig tr;
   int crops = 10000, test_crops = 0, threads = 2;
   std::int64_t test_seed = -1;
-  std::string out_path, cache_path, rotation, loss;
+  std::string out_path, cache_path, rotation, loss, init_path;
   bool quiet = false, no_coordinates = false, no_turns = false, unit_pose = false;
   app.add_option("--out", out_path, "the model file to write (and FILE.json next to it)")
       ->type_name("FILE.pt")
@@ -281,6 +282,10 @@ int spin_train_command(const std::vector<std::string>& args, std::ostream& out, 
   app.add_flag("--no-turns", no_turns, "no quarter-turn augmentation");
   app.add_flag("--unit-pose", unit_pose,
                "the loss compares the pose output scaled to unit length (not the raw one, the paper's)");
+  app.add_option("--init", init_path,
+                 "continue training this model file (a spin-train --out of the same architecture options) instead "
+                 "of a new network; the record names it and how it was made")
+      ->type_name("MODEL.pt");
   app.add_option("--crop-cache", cache_path,
                  "keep the rendered training crops in FILE for the next run of the same --crops and --seed")
       ->type_name("FILE");
@@ -312,6 +317,17 @@ int spin_train_command(const std::vector<std::string>& args, std::ostream& out, 
     if (const std::string bad = net.validate(); !bad.empty()) throw UsageError(bad);
     if (const std::string bad = tr.validate(); !bad.empty()) throw UsageError(bad);
     check_writable_target(out_path);
+    // Loaded before minutes of rendering; the architecture options (defaults or given) must be
+    // the model's, so that the record's network is the one trained.
+    std::optional<LogoCnn> initial;
+    if (!init_path.empty()) {
+      try {
+        initial.emplace(LogoCnn::load(init_path, &net));
+      } catch (const ModelFileError& e) {
+        throw UsageError(std::string("--init: ") + e.what() +
+                         " (spin-train needs the model's architecture options, e.g. --width, --fc)");
+      }
+    }
     if (test_seed < 0) test_seed = static_cast<std::int64_t>(tr.seed) + 1000;
     set_torch_threads(threads);
 
@@ -342,26 +358,26 @@ int spin_train_command(const std::vector<std::string>& args, std::ostream& out, 
     bar.begin("train");
     double last_loss = 0;
     int current_epoch = 1;
-    const TrainingResult r = train(
-        data, net, tr,
-        [&](const EpochReport& e) {
-          json row = {{"epoch", e.epoch}, {"learning_rate", e.learning_rate}, {"train_loss", e.train_loss},
-                      {"seconds", e.seconds}};
-          if (e.validated) row["validation"] = metrics_json(e.validation);
-          curve.push_back(row);
-          last_loss = e.train_loss;
-          current_epoch = e.epoch + 1;
-          if (quiet) return;
-          bar.end();
-          out << "epoch " << e.epoch << "/" << e.epochs << "  lr " << fixed(e.learning_rate * 1e3, 3) << "e-3  train loss "
-              << fixed(e.train_loss, 4);
-          if (e.validated) out << "  | validation " << metrics_text(e.validation);
-          out << "  " << duration_text(e.seconds) << "\n" << std::flush;
-        },
-        [&](int done, int total) {
-          bar.update(done, total, "epoch " + std::to_string(std::min(current_epoch, tr.epochs)) + "/" +
-                                      std::to_string(tr.epochs) + "  last loss " + fixed(last_loss, 4));
-        });
+    const auto on_epoch = [&](const EpochReport& e) {
+      json row = {{"epoch", e.epoch}, {"learning_rate", e.learning_rate}, {"train_loss", e.train_loss},
+                  {"seconds", e.seconds}};
+      if (e.validated) row["validation"] = metrics_json(e.validation);
+      curve.push_back(row);
+      last_loss = e.train_loss;
+      current_epoch = e.epoch + 1;
+      if (quiet) return;
+      bar.end();
+      out << "epoch " << e.epoch << "/" << e.epochs << "  lr " << fixed(e.learning_rate * 1e3, 3) << "e-3  train loss "
+          << fixed(e.train_loss, 4);
+      if (e.validated) out << "  | validation " << metrics_text(e.validation);
+      out << "  " << duration_text(e.seconds) << "\n" << std::flush;
+    };
+    const auto on_batch = [&](int done, int total) {
+      bar.update(done, total, "epoch " + std::to_string(std::min(current_epoch, tr.epochs)) + "/" +
+                                  std::to_string(tr.epochs) + "  last loss " + fixed(last_loss, 4));
+    };
+    const TrainingResult r =
+        initial ? train(data, *initial, tr, on_epoch, on_batch) : train(data, net, tr, on_epoch, on_batch);
     bar.end();
     const double train_s = r.history.empty() ? 0 : r.history.back().seconds;
 
@@ -382,6 +398,19 @@ int spin_train_command(const std::vector<std::string>& args, std::ostream& out, 
     std::string args_text;
     for (const auto& a : args) args_text += (args_text.empty() ? "" : " ") + a;
     record["arguments"] = args_text;
+    if (initial) {
+      // The chain of runs that made the weights: the initial model's own command, arguments,
+      // final metrics and (if it was resumed too) its own initial model.
+      json from = {{"model", init_path}};
+      try {
+        const json prev = json::parse(initial->training_json());
+        for (const char* key : {"command", "arguments", "train_seconds", "validation", "test", "init"})
+          if (prev.is_object() && prev.contains(key)) from[key] = prev[key];
+      } catch (const json::exception&) {
+        // A model whose record is no JSON object still names its file; nothing more is known.
+      }
+      record["init"] = from;
+    }
     if (!r.history.empty() && r.history.back().validated) record["validation"] = metrics_json(r.history.back().validation);
     if (test_crops > 0) {
       if (!quiet) out << "rendering " << test_crops << " test crops (seed " << test_seed << ") ...\n" << std::flush;

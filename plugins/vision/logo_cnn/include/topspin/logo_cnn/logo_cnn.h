@@ -255,6 +255,13 @@ struct TrainingResult {
 TrainingResult train(const std::vector<LabelledCrop>& crops, const NetworkConfig& network,
                      const TrainingConfig& training, const std::function<void(const EpochReport&)>& on_epoch = {},
                      const std::function<void(int, int)>& on_batch = {});
+// Continues training a copy of `initial` (its weights and batch-norm statistics, its
+// architecture; `initial` itself is left as it is) exactly as train() above trains a new network:
+// the same split, schedule (warm-up, cosine decay from learning_rate) and augmentation. A fresh
+// optimiser: Adam's moments are not in the model file, the warm-up lets them settle.
+TrainingResult train(const std::vector<LabelledCrop>& crops, const LogoCnn& initial, const TrainingConfig& training,
+                     const std::function<void(const EpochReport&)>& on_epoch = {},
+                     const std::function<void(int, int)>& on_batch = {});
 
 // torch's intra-op thread count for this process (command line tools only; >= 1).
 void set_torch_threads(int threads);

@@ -2,7 +2,9 @@
 // rendered logo set (Embree) are built:
 //   topspin spin-train  renders labelled spin-camera crops (RenderedLogoSet), trains the logo
 //                       CNN (logo_cnn.h), writes the model file --out and, next to it, a JSON
-//                       record of the run (configs, learning curve, final metrics)
+//                       record of the run (configs, learning curve, final metrics); --init MODEL
+//                       continues a trained model instead of a new network (the record names
+//                       it and the runs that made it)
 //   topspin spin-eval   Table 4.3's metrics of a model file on freshly rendered crops of a seed
 // Both print their usage with --help. Nothing is written except the named --out paths.
 #pragma once
