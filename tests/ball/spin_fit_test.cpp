@@ -1,5 +1,6 @@
 // Tests of the Magnus spin fit (Appendix B IV-A): recovery on synthetic flights, independence
 // from k_D, the C_M cancellation with the predictor, confidence and conditioning.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -316,6 +317,133 @@ TEST(MagnusSpinFit, EvidencePriorKeepsClearSpinAndShrinksWhatTheFlightDoesNotSho
   bad = ev;
   bad.evidence_tau_max = 0.5 * bad.evidence_tau_min;
   EXPECT_THROW(fit_spin(pre_bounce(m, cases[0].v, cases[0].w, 0.002, 1), m, bad), std::invalid_argument);
+}
+
+// The prior's weight by cross-validation over the flight's own points (prior_weight =
+// kCrossValidation): the row weight whose spin, fitted on the earlier 70 % of the window, best
+// predicts the latest 30 %. On flights with clear spin the held-out points show it (their error
+// without spin is several times that with it) and the fit keeps it; on a flight without spin
+// every row weight predicts alike and the most shrinking one within a standard error is taken.
+TEST(MagnusSpinFit, CrossValidationKeepsClearSpinAndShrinksNoise) {
+  const domain::BallFlightModel m;
+  struct Case {
+    const char* name;
+    Eigen::Vector3d v, w;
+  } cases[] = {{"topspin", {-5.5, 0.2, 2.25}, {0, -150, 0}},
+               {"backspin", {-4.5, -0.2, 2.0}, {0, 120, 0}},
+               {"sidespin", {-5.0, -0.1, 2.25}, {0, -30, -150}},
+               {"no_spin", {-5.0, 0.2, 2.0}, {0, 0, 0}}};
+  SpinFitOptions cv;
+  cv.prior_weight = estimation::SpinPriorWeight::kCrossValidation;
+  for (const auto& cs : cases) {
+    Eigen::Vector3d err_plain = Eigen::Vector3d::Zero(), err_cv = Eigen::Vector3d::Zero();
+    double held_ratio = 0;
+    const int seeds = 10;
+    for (int s = 0; s < seeds; ++s) {
+      const auto obs = pre_bounce(m, cs.v, cs.w, 0.002, 300 + static_cast<std::uint64_t>(s));
+      const auto plain = fit_spin(obs, m);
+      const auto est = fit_spin(obs, m, cv);
+      ASSERT_TRUE(est.has_estimate()) << cs.name << ": " << est.warning;
+      ASSERT_TRUE(est.spin.allFinite() && est.stddev.allFinite());
+      ASSERT_TRUE(est.cross_validated) << cs.name << ": " << est.warning;
+      EXPECT_NE(std::find(cv.cv_row_weights.begin(), cv.cv_row_weights.end(), est.row_weight),
+                cv.cv_row_weights.end()) << cs.name;
+      EXPECT_EQ(est.cv_holdout, static_cast<int>(std::lround(0.3 * static_cast<double>(obs.size())))) << cs.name;
+      EXPECT_GT(est.cv_error, 0) << cs.name;
+      EXPECT_LE(est.cv_error, est.cv_error_shrunk * 1.5 + 1e-9) << cs.name;
+      held_ratio += est.cv_error_shrunk / est.cv_error / seeds;
+      err_plain += (plain.spin - cs.w).cwiseAbs() / seeds;
+      err_cv += (est.spin - cs.w).cwiseAbs() / seeds;
+    }
+    std::printf("%-9s plain |error| (%.1f, %.1f, %.1f), cross-validation (%.1f, %.1f, %.1f) rad/s, "
+                "held-out error without / with spin %.2f\n",
+                cs.name, err_plain.x(), err_plain.y(), err_plain.z(), err_cv.x(), err_cv.y(), err_cv.z(), held_ratio);
+    if (cs.w.norm() > 0) {
+      // The held-out points show the spin: without it they are predicted several times worse.
+      EXPECT_GT(held_ratio, 5.0) << cs.name;
+      // The clear components stay within a few rad/s of the truth (120-150 rad/s spin) ...
+      EXPECT_LT(err_cv.y(), 6.0) << cs.name;
+      EXPECT_LT(err_cv.z(), 6.0) << cs.name;
+      // ... and the weak one along the flight is closer than the plain fit's.
+      EXPECT_LT(err_cv.x(), 0.8 * err_plain.x()) << cs.name;
+    } else {
+      // Nothing to show: no row weight predicts the held-out points better, the plain fit reads
+      // noise as 15 rad/s of spin, the cross-validated one keeps under 2.
+      EXPECT_LT(held_ratio, 1.2);
+      EXPECT_GT(err_plain.norm(), 10.0);
+      EXPECT_LT(err_cv.norm(), 2.0);
+    }
+  }
+}
+
+TEST(MagnusSpinFit, CrossValidationIsDeterministicAndNeedsAWindowToHoldOut) {
+  const domain::BallFlightModel m;
+  SpinFitOptions cv;
+  cv.prior_weight = estimation::SpinPriorWeight::kCrossValidation;
+  const auto obs = pre_bounce(m, {-5.5, 0.2, 2.25}, {0, -150, 0}, 0.002, 5);
+  const auto a = fit_spin(obs, m, cv), b = fit_spin(obs, m, cv);
+  ASSERT_TRUE(a.has_estimate());
+  EXPECT_EQ(a.spin, b.spin);
+  EXPECT_EQ(a.row_weight, b.row_weight);
+  EXPECT_EQ(a.cv_error, b.cv_error);
+  // 16 observations: holding 5 out leaves 11 < min_observations 12, so the evidence's own row
+  // weight is used, and the warning says so.
+  const std::vector<Observation> few(obs.begin(), obs.begin() + 16);
+  const auto s = fit_spin(few, m, cv);
+  EXPECT_TRUE(s.has_estimate()) << s.warning;
+  EXPECT_FALSE(s.cross_validated);
+  EXPECT_EQ(s.row_weight, cv.evidence_row_weight);
+  EXPECT_NE(s.warning.find("cross-validation"), std::string::npos) << s.warning;
+  // 20 (at 150 Hz): 14 fitted over 0.087 s >= min_duration 0.08, 6 held out.
+  const std::vector<Observation> enough(obs.begin(), obs.begin() + 20);
+  const auto e = fit_spin(enough, m, cv);
+  EXPECT_TRUE(e.cross_validated) << e.warning;
+  EXPECT_EQ(e.cv_holdout, 6);
+}
+
+TEST(MagnusSpinFit, CrossValidationOnBadInputGivesNoEstimateWithAReason) {
+  const domain::BallFlightModel m;
+  SpinFitOptions cv;
+  cv.prior_weight = estimation::SpinPriorWeight::kCrossValidation;
+  auto obs = pre_bounce(m, {-5.0, 0.2, 2.0}, {0, -100, 0}, 0.002, 9);
+  // Too few points: no estimate, zero confidence, the counts in the reason.
+  const std::vector<Observation> three(obs.begin(), obs.begin() + 3);
+  const auto t = fit_spin(three, m, cv);
+  EXPECT_EQ(t.status, SpinFitStatus::kNoEstimate);
+  EXPECT_EQ(t.confidence, 0.0);
+  EXPECT_EQ(t.spin, Eigen::Vector3d::Zero());
+  EXPECT_NE(t.warning.find("3 observation(s)"), std::string::npos) << t.warning;
+  // NaN positions and times are skipped and named; the rest still gives a finite fit.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (std::size_t i = 10; i < obs.size(); i += 10) obs[i].position.y() = nan;
+  obs[5].t = nan;
+  const auto n = fit_spin(obs, m, cv);
+  EXPECT_TRUE(n.has_estimate()) << n.warning;
+  EXPECT_TRUE(n.spin.allFinite());
+  EXPECT_NE(n.warning.find("skipped"), std::string::npos) << n.warning;
+  // Only NaN: no estimate, zero confidence, the reason.
+  std::vector<Observation> bad(20, Observation{nan, Eigen::Vector3d::Constant(nan)});
+  const auto z = fit_spin(bad, m, cv);
+  EXPECT_EQ(z.status, SpinFitStatus::kNoEstimate);
+  EXPECT_EQ(z.confidence, 0.0);
+  EXPECT_NE(z.warning.find("skipped 20"), std::string::npos) << z.warning;
+  // Options the cross-validation refuses.
+  const auto good = pre_bounce(m, {-5.0, 0.2, 2.0}, {0, -100, 0}, 0.002, 1);
+  SpinFitOptions o = cv;
+  o.cv_row_weights.clear();
+  EXPECT_THROW(fit_spin(good, m, o), std::invalid_argument);
+  o = cv;
+  o.cv_row_weights = {0.1, 0.0};
+  EXPECT_THROW(fit_spin(good, m, o), std::invalid_argument);
+  o = cv;
+  o.cv_row_weights = {1.5};
+  EXPECT_THROW(fit_spin(good, m, o), std::invalid_argument);
+  o = cv;
+  o.cv_holdout_fraction = 0.6;
+  EXPECT_THROW(fit_spin(good, m, o), std::invalid_argument);
+  o = cv;
+  o.cv_min_holdout = 1;
+  EXPECT_THROW(fit_spin(good, m, o), std::invalid_argument);
 }
 
 }  // namespace

@@ -208,6 +208,13 @@ TEST(NodeRulesEstimation, WhatTheLibraryEstimatorsRefuse) {
               "queue_size must be >= degree + 1", in);
   expect_rule("estimation/MagnusSpin", "min_observations: 30, max_observations: 20",
               "min_observations: 20, max_observations: 20", "max_observations must be >= min_observations", in);
+  expect_rule("estimation/MagnusSpin", "prior_weight: cross_validation, cv_row_weights: []",
+              "prior_weight: cross_validation, cv_row_weights: [0.1]", "cv_row_weights must name at least one row weight",
+              in);
+  expect_rule("estimation/MagnusSpin", "prior_weight: cross_validation, cv_row_weights: [0.1, 0]",
+              "prior_weight: cross_validation, cv_row_weights: [0.1, 0.001]", "cv_row_weights", in);
+  expect_rule("estimation/MagnusSpin", "prior_weight: cross_validation, cv_holdout_fraction: 0.7",
+              "prior_weight: cross_validation, cv_holdout_fraction: 0.5", "cv_holdout_fraction", in);
 }
 
 // ---- eval ---------------------------------------------------------------------------------------

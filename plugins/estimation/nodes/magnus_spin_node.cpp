@@ -5,7 +5,9 @@
 //             between MagnusSpin, LogoSpin and FusedSpin by `type:` alone
 //   produces  spin : topspin.SpinEstimate (one per observation, same stamp; valid, spin [rad/s],
 //             confidence in [0, 1], covariance, fitted_k_m, flight, note), timing : topspin.Scalar
-//   params    min_observations, min_duration, max_observations, spin_prior_stddev,
+//   params    min_observations, min_duration, max_observations, spin_prior_stddev, prior_weight
+//             (fixed | evidence | cross_validation: the prior's weight from the flight itself, with
+//             evidence_* and cv_row_weights / cv_holdout_fraction / cv_min_holdout; magnus_spin_fit.h),
 //             confidence_scale, max_condition_number, max_spin, max_stddev (plausibility: a fit
 //             above either is published valid=false and counted as `implausible`), accept_ill_conditioned,
 //             carry_through_bounce, carry_until, expect_from_flights; the physics group ball.* (k_M!), the

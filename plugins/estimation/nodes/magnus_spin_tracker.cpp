@@ -17,10 +17,12 @@ void MagnusSpinTracker::add_params(NodeSpec& s) {
       .param(ParamSpec::real("spin_prior_stddev", d.spin_prior_stddev).unit("rad/s").range(0, 1e5)
                  .doc("Zero-mean prior on each spin component; 0 = plain least squares (the paper). With "
                       "prior_weight = evidence a floor the evidence prior adds to."))
-      .param(ParamSpec::choice("prior_weight", "fixed", {"fixed", "evidence"})
+      .param(ParamSpec::choice("prior_weight", "fixed", {"fixed", "evidence", "cross_validation"})
                  .doc("'fixed': spin_prior_stddev; 'evidence': the prior's stddev chosen per fit and per eigen-direction "
                       "of the fit from the flight itself, the largest marginal likelihood with the row noise estimated "
-                      "from the residuals (magnus_spin_fit.h)."))
+                      "from the residuals (magnus_spin_fit.h); 'cross_validation': the evidence prior with its row "
+                      "weight chosen from cv_row_weights by predicting the window's latest observations from a fit of "
+                      "the earlier ones."))
       .param(ParamSpec::real("evidence_tau_min", d.evidence_tau_min).unit("rad/s").range(1e-3, 1e5)
                  .doc("prior_weight = evidence: lower bound on each direction's prior stddev."))
       .param(ParamSpec::real("evidence_tau_max", d.evidence_tau_max).unit("rad/s").range(1e-3, 1e6)
@@ -28,6 +30,14 @@ void MagnusSpinTracker::add_params(NodeSpec& s) {
       .param(ParamSpec::real("evidence_row_weight", d.evidence_row_weight).range(1e-6, 1)
                  .doc("prior_weight = evidence: each row of the fit counts as this fraction of an independent "
                       "observation (the rows of one cubic are correlated)."))
+      .param(ParamSpec::reals("cv_row_weights", d.cv_row_weights).range(1e-9, 1)
+                 .doc("prior_weight = cross_validation: the evidence row weights tried (large: nearly the plain fit; "
+                      "small: nearly no spin)."))
+      .param(ParamSpec::real("cv_holdout_fraction", d.cv_holdout_fraction).range(0.01, 0.5)
+                 .doc("prior_weight = cross_validation: the fraction of the window's latest observations held out."))
+      .param(ParamSpec::integer("cv_min_holdout", d.cv_min_holdout).range(2, 10000)
+                 .doc("prior_weight = cross_validation: fewest observations held out; a shorter window uses "
+                      "evidence_row_weight."))
       .param(ParamSpec::real("confidence_scale", d.confidence_scale).unit("rad/s").range(1e-3, 1e5)
                  .doc("confidence = exp(-|stddev of w| / scale)."))
       .param(ParamSpec::real("max_condition_number", d.max_condition_number).range(1.0001, 1e15)
@@ -50,6 +60,8 @@ void MagnusSpinTracker::add_params(NodeSpec& s) {
   s.rule([](const Params& p) {
     if (p.real("evidence_tau_max") < p.real("evidence_tau_min"))
       throw std::invalid_argument("evidence_tau_max must be >= evidence_tau_min");
+    if (p.reals("cv_row_weights").empty())
+      throw std::invalid_argument("cv_row_weights must name at least one row weight");
   });
   // Every other option the spin fit refuses (max_observations against min_observations, ...).
   s.rule([](const Params& p) { (void)MagnusSpinTracker(p); });
@@ -65,7 +77,13 @@ MagnusSpinTracker::MagnusSpinTracker(const Params& p) {
   o.min_duration = p.real("min_duration");
   o.max_observations = static_cast<int>(p.integer("max_observations"));
   o.spin_prior_stddev = p.real("spin_prior_stddev");
-  o.prior_weight = p.text("prior_weight") == "evidence" ? SpinPriorWeight::kEvidence : SpinPriorWeight::kFixed;
+  const std::string& weight = p.text("prior_weight");
+  o.prior_weight = weight == "evidence"           ? SpinPriorWeight::kEvidence
+                   : weight == "cross_validation" ? SpinPriorWeight::kCrossValidation
+                                                  : SpinPriorWeight::kFixed;
+  o.cv_row_weights = p.reals("cv_row_weights");
+  o.cv_holdout_fraction = p.real("cv_holdout_fraction");
+  o.cv_min_holdout = static_cast<int>(p.integer("cv_min_holdout"));
   o.evidence_tau_min = p.real("evidence_tau_min");
   o.evidence_tau_max = p.real("evidence_tau_max");
   o.evidence_row_weight = p.real("evidence_row_weight");

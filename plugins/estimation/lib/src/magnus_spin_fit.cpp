@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
@@ -33,6 +34,13 @@ void validate(const SpinFitOptions& o) {
     throw std::invalid_argument("SpinFitOptions: need 0 < evidence_tau_min <= evidence_tau_max, both finite");
   if (!(o.evidence_row_weight > 0 && o.evidence_row_weight <= 1))
     throw std::invalid_argument("SpinFitOptions: evidence_row_weight must be in (0, 1]");
+  if (o.cv_row_weights.empty())
+    throw std::invalid_argument("SpinFitOptions: cv_row_weights must name at least one row weight");
+  for (const double c : o.cv_row_weights)
+    if (!(c > 0 && c <= 1)) throw std::invalid_argument("SpinFitOptions: every cv_row_weights entry must be in (0, 1]");
+  if (!(o.cv_holdout_fraction > 0 && o.cv_holdout_fraction <= 0.5))
+    throw std::invalid_argument("SpinFitOptions: cv_holdout_fraction must be in (0, 0.5]");
+  if (o.cv_min_holdout < 2) throw std::invalid_argument("SpinFitOptions: cv_min_holdout must be >= 2");
   if (!(o.max_condition_number > 1)) throw std::invalid_argument("SpinFitOptions: max_condition_number must be > 1");
 }
 
@@ -55,7 +63,7 @@ struct PriorChoice {
 };
 
 PriorChoice evidence_prior(const Eigen::Matrix3d& mtm, const Eigen::Vector3d& mtb, double btb, int rows,
-                           const SpinFitOptions& o) {
+                           const Eigen::Vector3d& c, const SpinFitOptions& o) {
   PriorChoice out;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(mtm);
   const Eigen::Vector3d l = eig.eigenvalues().cwiseMax(0.0);
@@ -69,18 +77,149 @@ PriorChoice evidence_prior(const Eigen::Matrix3d& mtm, const Eigen::Vector3d& mt
   const double rss = std::max(0.0, btb - z.dot(p));
   const double s2 = std::max(rss / std::max(1, rows - 3), 1e-12);
   out.sigma = std::sqrt(s2);
-  const double c = o.evidence_row_weight;
   Eigen::Vector3d precision = Eigen::Vector3d::Zero();
   for (int i = 0; i < 3; ++i) {
-    const double noise = l(i) > 0 ? s2 / (c * l(i)) : std::numeric_limits<double>::infinity();
+    const double noise = l(i) > 0 ? s2 / (c(i) * l(i)) : std::numeric_limits<double>::infinity();
     const double tau2 = std::isfinite(noise) ? std::max(0.0, z(i) * z(i) - noise) : 0.0;
     const double tau = std::clamp(std::sqrt(tau2), o.evidence_tau_min, o.evidence_tau_max);
     out.tau(i) = tau;
     // In units of the rows: sigma^2 / (c tau^2), as spin_prior_stddev's 1 / sigma_w^2 at unit noise.
-    precision(i) = s2 / (c * tau * tau);
+    precision(i) = s2 / (c(i) * tau * tau);
   }
   out.precision = u * precision.asDiagonal() * u.transpose();
   return out;
+}
+
+// M w = rhs of a run of observations (the cubic through them), as normal equations.
+struct NormalEquations {
+  Eigen::Matrix3d mtm = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d mtb = Eigen::Vector3d::Zero();
+  double btb = 0;
+  int rows = 0;
+};
+
+NormalEquations normal_equations(std::span<const Observation> obs, const TrajectoryPolynomial& poly,
+                                 const domain::BallFlightModel& model) {
+  NormalEquations ne;
+  const Eigen::Vector3d gvec(0, 0, model.gravity());
+  for (const auto& o : obs) {
+    const Eigen::Vector3d v = poly.velocity(o.t);
+    const Eigen::Vector3d a = poly.acceleration(o.t);
+    const Eigen::Vector3d rhs = a + model.k_d() * v.norm() * v + gvec;
+    const Eigen::Matrix3d m = -model.k_m() * cross_matrix(v);  // k_M (w x v) = -k_M [v]_x w
+    ne.mtm += m.transpose() * m;
+    ne.mtb += m.transpose() * rhs;
+    ne.btb += rhs.squaredNorm();
+  }
+  ne.rows = 3 * static_cast<int>(obs.size());
+  return ne;
+}
+
+// The evidence prior's normal matrix for row weight c, with the fixed prior as a floor.
+// kCrossValidation: c applies to the two directions that bend the flight; the weakest one (the
+// spin about the flight direction, which moves no held-out point) keeps evidence_row_weight.
+Eigen::Matrix3d evidence_normal(const NormalEquations& ne, double c, const SpinFitOptions& o, PriorChoice* choice) {
+  Eigen::Vector3d cs = Eigen::Vector3d::Constant(c);
+  if (o.prior_weight == SpinPriorWeight::kCrossValidation) cs(0) = o.evidence_row_weight;
+  const PriorChoice pc = evidence_prior(ne.mtm, ne.mtb, ne.btb, ne.rows, cs, o);
+  Eigen::Matrix3d normal = ne.mtm + pc.precision;
+  // spin_prior_stddev > 0 stays as a floor: the evidence adds to it, never removes it.
+  if (o.spin_prior_stddev > 0)
+    normal += Eigen::Matrix3d::Identity() / (o.spin_prior_stddev * o.spin_prior_stddev);
+  if (choice) *choice = pc;
+  return normal;
+}
+
+// The state at start.t that, flown with start.spin, best fits the fitted observations (back in
+// time): Gauss-Newton on position and velocity with the Jacobian of free flight, [I, dt I], which
+// two iterations make exact enough (drag and Magnus change it little over a window). Why not
+// the cubic's state: its end-point velocity is off by more than the spin moves the held-out
+// points, and it is the same for every candidate, so it would not tell them apart.
+domain::BallState fit_state(domain::BallState state, std::span<const Observation> fitted,
+                            const domain::BallFlightModel& model, double max_step) {
+  for (int iter = 0; iter < 2; ++iter) {
+    double n = 0, sd = 0, sdd = 0;
+    Eigen::Vector3d sr = Eigen::Vector3d::Zero(), srd = Eigen::Vector3d::Zero();
+    domain::BallState s = state;
+    for (auto it = fitted.rbegin(); it != fitted.rend(); ++it) {
+      s = model.integrate(s, it->t - s.t, max_step);
+      const double dt = it->t - state.t;
+      const Eigen::Vector3d r = it->position - s.position;
+      n += 1;
+      sd += dt;
+      sdd += dt * dt;
+      sr += r;
+      srd += r * dt;
+    }
+    const double det = n * sdd - sd * sd;
+    if (!(det > 0) || !std::isfinite(det)) break;
+    state.position += (sdd * sr - sd * srd) / det;
+    state.velocity += (n * srd - sd * sr) / det;
+  }
+  return state;
+}
+
+// prior_weight = kCrossValidation: the row weight whose spin, fitted on the earlier observations,
+// best predicts the held-out latest ones (magnus_spin_fit.h). nullopt: too short to hold out.
+struct CvChoice {
+  double row_weight = 0;
+  double error = 0, error_shrunk = 0;  // m, RMS over the held-out positions
+  int holdout = 0;
+};
+
+std::optional<CvChoice> cross_validate(std::span<const Observation> obs, const domain::BallFlightModel& model,
+                                       const SpinFitOptions& o) {
+  const int n = static_cast<int>(obs.size());
+  const int h = std::max(o.cv_min_holdout, static_cast<int>(std::lround(o.cv_holdout_fraction * n)));
+  const int train = n - h;
+  if (train < o.min_observations || obs[train - 1].t - obs.front().t < o.min_duration) return std::nullopt;
+  const auto fitted = obs.first(static_cast<std::size_t>(train));
+  const auto held = obs.subspan(static_cast<std::size_t>(train));
+  const auto poly = TrajectoryPolynomial::fit(fitted, 3);
+  if (!poly) return std::nullopt;
+  const NormalEquations ne = normal_equations(fitted, *poly, model);
+  domain::BallState start;
+  start.t = fitted.back().t;
+  start.position = poly->position(start.t);
+  start.velocity = poly->velocity(start.t);
+  if (!start.position.allFinite() || !start.velocity.allFinite()) return std::nullopt;
+  // The integration step: fine against the flight's time scales (the held-out span is ~0.1 s).
+  constexpr double kMaxStep = 0.002;
+  struct Scored {
+    double c, mse, se;  // m^2: the mean squared error over the held-out points and its standard error
+  };
+  std::vector<Scored> scored;
+  for (const double c : o.cv_row_weights) {
+    const Eigen::LDLT<Eigen::Matrix3d> ldlt(evidence_normal(ne, c, o, nullptr));
+    if (ldlt.info() != Eigen::Success) continue;
+    domain::BallState s = start;
+    s.spin = ldlt.solve(ne.mtb);
+    if (!s.spin.allFinite() || s.spin.norm() > o.max_spin) continue;
+    s = fit_state(s, fitted, model, kMaxStep);
+    if (!s.position.allFinite() || !s.velocity.allFinite()) continue;
+    double sum = 0, sum2 = 0;
+    for (const auto& p : held) {
+      s = model.integrate(s, p.t - s.t, kMaxStep);
+      const double e2 = (s.position - p.position).squaredNorm();
+      sum += e2;
+      sum2 += e2 * e2;
+    }
+    const double m = static_cast<double>(held.size());
+    const double mse = sum / m;
+    const double se = std::sqrt(std::max(0.0, sum2 / m - mse * mse) / m);
+    if (std::isfinite(mse) && std::isfinite(se)) scored.push_back({c, mse, se});
+  }
+  if (scored.empty()) return std::nullopt;
+  const auto best = std::min_element(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) { return a.mse < b.mse; });
+  const auto shrunk = std::min_element(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) { return a.c < b.c; });
+  // The one-standard-error rule: the smallest row weight (the most shrinkage) whose error is
+  // within one standard error of the best one's. Why: the held-out errors of neighbouring row
+  // weights differ by less than their noise on a flight without clear spin, and there the
+  // smaller spin is the safer one (it is what the flight has shown beyond doubt).
+  const Scored* pick = &*best;
+  for (const Scored& sc : scored)
+    if (sc.mse <= best->mse + best->se && sc.c < pick->c) pick = &sc;
+  return CvChoice{pick->c, std::sqrt(pick->mse), std::sqrt(shrunk->mse), h};
 }
 
 }  // namespace
@@ -135,31 +274,33 @@ SpinEstimate fit_spin(std::span<const Observation> input, const domain::BallFlig
     out.warning = "spin fit: k_M of the flight model is 0, spin is not observable";
     return out;
   }
-  // Normal equations of M w = rhs, accumulated row block by row block.
-  Eigen::Matrix3d mtm = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d mtb = Eigen::Vector3d::Zero();
-  double btb = 0;
-  const Eigen::Vector3d gvec(0, 0, model.gravity());
-  for (const auto& o : obs) {
-    const Eigen::Vector3d v = poly->velocity(o.t);
-    const Eigen::Vector3d a = poly->acceleration(o.t);
-    const Eigen::Vector3d rhs = a + model.k_d() * v.norm() * v + gvec;
-    const Eigen::Matrix3d m = -k_m * cross_matrix(v);  // k_M (w x v) = -k_M [v]_x w
-    mtm += m.transpose() * m;
-    mtb += m.transpose() * rhs;
-    btb += rhs.squaredNorm();
-  }
+  const NormalEquations ne = normal_equations(obs, *poly, model);
+  const Eigen::Matrix3d& mtm = ne.mtm;
+  const Eigen::Vector3d& mtb = ne.mtb;
+  const double btb = ne.btb;
   Eigen::Matrix3d normal = mtm;
-  if (options.prior_weight == SpinPriorWeight::kEvidence) {
+  if (options.prior_weight != SpinPriorWeight::kFixed) {
+    double c = options.evidence_row_weight;
+    if (options.prior_weight == SpinPriorWeight::kCrossValidation) {
+      if (const auto cv = cross_validate(obs, model, options)) {
+        c = cv->row_weight;
+        out.cross_validated = true;
+        out.cv_error = cv->error;
+        out.cv_error_shrunk = cv->error_shrunk;
+        out.cv_holdout = cv->holdout;
+      } else {
+        if (!out.warning.empty()) out.warning += "; ";
+        out.warning += "spin fit: too few observations to hold " + std::to_string(options.cv_min_holdout) +
+                       " out for cross-validation, evidence_row_weight used";
+      }
+    }
     // The posterior mean of the chosen (tau, sigma): least squares with the prior weight
     // sigma^2 / (c tau^2) relative to the rows.
-    const PriorChoice pc = evidence_prior(mtm, mtb, btb, 3 * n, options);
+    PriorChoice pc;
+    normal = evidence_normal(ne, c, options, &pc);
     out.prior_stddev = pc.tau;
     out.noise_stddev = pc.sigma;
-    normal += pc.precision;
-    // spin_prior_stddev > 0 stays as a floor: the evidence adds to it, never removes it.
-    if (options.spin_prior_stddev > 0)
-      normal += Eigen::Matrix3d::Identity() / (options.spin_prior_stddev * options.spin_prior_stddev);
+    out.row_weight = c;
   } else if (options.spin_prior_stddev > 0) {
     out.prior_stddev.setConstant(options.spin_prior_stddev);
     // Weight of the prior relative to the rows: rows are in m/s^2 with ~unit scale; the prior

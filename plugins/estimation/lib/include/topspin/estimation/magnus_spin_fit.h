@@ -33,6 +33,25 @@
 // SpinEstimate::prior_stddev reports the tau_i (by ascending eigenvalue; all three equal to
 // spin_prior_stddev with kFixed).
 //
+// Prior weight by cross-validation over the flight's own points (prior_weight =
+// kCrossValidation): the evidence prior above, its row weight c chosen per fit from
+// cv_row_weights by predicting the latest points of the window: the earliest (1 -
+// cv_holdout_fraction) of the observations are fitted with each c, the ball's state at the last
+// of them (the cubic of those observations) is flown on with that fit's spin through the held-out
+// observations' times (BallFlightModel, RK4; the state at that time refitted to the fitted
+// observations with that spin), and the smallest c whose mean squared position error there is
+// within one standard error of the best c's (the one-standard-error rule: more shrinkage where
+// the held-out points cannot tell the candidates apart) is the one the whole window is then
+// fitted with. c applies to the two directions that bend the flight; the weakest direction (spin
+// about the flight direction: no force, so no held-out point shows it) keeps
+// evidence_row_weight. Why predicting and not the rows: the Magnus rows of one cubic are
+// correlated, so leaving rows out tests little, while the held-out positions are independent
+// measurements of what the spin is for (the flight ahead). A large c keeps nearly the plain fit,
+// a small one (1e-4) shrinks the two directions to almost zero spin, so the grid spans "the
+// plain fit" to "no spin" and the flight decides. A window too short to hold
+// cv_min_holdout observations out and still fit the rest (min_observations, min_duration) uses
+// evidence_row_weight and says so in the warning. Deterministic: no random folds.
+//
 // Confidence: the covariance of w is s^2 (M^T M)^-1 with s^2 the residual variance of the rows;
 // the per-axis standard deviation is reported, and
 //     confidence = exp(-|stddev| / confidence_scale).
@@ -65,6 +84,7 @@ namespace topspin::estimation {
 enum class SpinPriorWeight {
   kFixed,     // spin_prior_stddev, with the rows counted at 1 m/s^2 noise
   kEvidence,  // tau per direction by the evidence, sigma from the residuals (see above)
+  kCrossValidation,  // kEvidence with its row weight chosen by predicting the latest points
 };
 
 struct SpinFitOptions {
@@ -86,6 +106,15 @@ struct SpinFitOptions {
   // kEvidence: each row counts as this fraction of an independent observation, (0, 1]. Default
   // 0.01 (docs/estimation.md, "Spin prior from the flight": synthetic and recorded flights).
   double evidence_row_weight = 0.01;
+  // kCrossValidation: the evidence row weights tried, each in (0, 1], at least one. Default
+  // 1 .. 1e-4 (the plain fit .. almost no spin).
+  std::vector<double> cv_row_weights = {1.0, 0.1, 0.03, 0.01, 0.003, 0.001, 1e-4};
+  // kCrossValidation: the fraction of the window's latest observations held out, (0, 0.5].
+  // Default 0.3.
+  double cv_holdout_fraction = 0.3;
+  // kCrossValidation: fewest held-out observations (>= 2); a shorter window falls back to
+  // evidence_row_weight. Default 5.
+  int cv_min_holdout = 5;
   // Scale [rad/s] of the confidence: confidence = exp(-|stddev| / scale). Default 30.
   double confidence_scale = 30.0;
   // Above this condition number of M the status is kIllConditioned (w is still returned).
@@ -116,6 +145,16 @@ struct SpinEstimate {
   double residual_rms = 0;       // m/s^2, rows of M w - rhs
   Eigen::Vector3d prior_stddev = Eigen::Vector3d::Zero();  // rad/s: the prior's tau_i (0 = none)
   double noise_stddev = 0;       // m/s^2: kEvidence: the row noise sigma of the plain fit
+  // kEvidence / kCrossValidation: the row weight c used (evidence_row_weight, or the one chosen).
+  double row_weight = 0;
+  // kCrossValidation: true when c was chosen by predicting held-out points (false: the window
+  // was too short, evidence_row_weight used); cv_error [m]: the chosen c's RMS position error
+  // on them, cv_error_shrunk [m]: that of the smallest c (nearly no spin), cv_holdout: how many
+  // were held out.
+  bool cross_validated = false;
+  double cv_error = 0;
+  double cv_error_shrunk = 0;
+  int cv_holdout = 0;
   double condition_number = 0;   // of M
   double confidence = 0;         // [0, 1]
   int observations_used = 0;
