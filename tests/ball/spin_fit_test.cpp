@@ -8,7 +8,9 @@
 #include <gtest/gtest.h>
 
 #include "test_support.h"
+#include "topspin/domain/ball_bounce.h"
 #include "topspin/estimation/magnus_spin_fit.h"
+#include "topspin/estimation/trajectory_polynomial.h"
 
 namespace topspin::ball_test {
 namespace {
@@ -444,6 +446,128 @@ TEST(MagnusSpinFit, CrossValidationOnBadInputGivesNoEstimateWithAReason) {
   o = cv;
   o.cv_min_holdout = 1;
   EXPECT_THROW(fit_spin(good, m, o), std::invalid_argument);
+}
+
+// The fit through the bounce: the velocity just after the contact measures the spin through the
+// bounce model's spin terms, best the component along the flight that the Magnus rows barely see.
+struct ThroughBounceCase {
+  std::vector<Observation> before, after;
+  estimation::BounceConstraint bounce;
+};
+
+ThroughBounceCase through_bounce_case(const domain::BallFlightModel& m, const Eigen::Vector3d& v,
+                                      const Eigen::Vector3d& w, double noise, std::uint64_t seed, int after_count,
+                                      const domain::BounceOptions& rows = {}) {
+  const TruthFlight truth = simulate_truth(m, launch(v, w), 1.0, 150.0, 1e-4, domain::kDefaultHittingPlaneX, rows);
+  ThroughBounceCase c;
+  c.before = observe(truth, noise, seed, [](const TruthSample& s) { return !s.post_bounce; });
+  for (const auto& o : observe(truth, noise, seed + 1000, [](const TruthSample& s) { return s.post_bounce; }))
+    if (static_cast<int>(c.after.size()) < after_count) c.after.push_back(o);
+  c.bounce.time = truth.contacts.at(0).before.t;
+  // As estimation/MagnusSpin does: a quadratic through the last 12 pre-bounce observations at the
+  // contact.
+  const auto poly = estimation::TrajectoryPolynomial::fit(std::span<const Observation>(c.before).last(12), 2);
+  c.bounce.velocity_before = poly->velocity(c.bounce.time);
+  c.bounce.bounce = [rows](const BallState& b) { return domain::apply_bounce(b, rows); };
+  return c;
+}
+
+// With the coupling of the recorded MPI balls (spin_to_v 0.008 m/rad, bounce.h) the velocity
+// after the bounce carries the spin, and the fit through it finds the spin along the flight and
+// the top/backspin better; with the dissertation's rows (0.0015 m/rad) the velocity change of
+// 100 rad/s (0.15 m/s) is about the noise of the velocities on either side, and the fit stays
+// where the pre-bounce fit was.
+TEST(MagnusSpinFit, FitThroughTheBounceFindsTheSpinAlongTheFlight) {
+  const domain::BallFlightModel m;
+  struct Case {
+    const char* name;
+    Eigen::Vector3d v, w;
+  } cases[] = {{"topspin", {-5.5, 0.2, 2.25}, {40, -150, 0}},
+               {"backspin", {-4.5, -0.2, 2.0}, {-40, 120, 0}},
+               {"sidespin", {-5.0, -0.1, 2.25}, {60, -30, -150}},
+               {"no_spin", {-5.0, 0.2, 2.0}, {0, 0, 0}}};
+  SpinFitOptions o;
+  o.spin_prior_stddev = 30;
+  domain::BounceOptions strong;
+  strong.spin_to_vx = 0.008;
+  strong.spin_to_vy = -0.008;
+  for (const bool strong_rows : {true, false}) {
+    const domain::BounceOptions rows = strong_rows ? strong : domain::BounceOptions{};
+    for (const auto& cs : cases) {
+      Eigen::Vector3d err_pre = Eigen::Vector3d::Zero(), err_tb = Eigen::Vector3d::Zero();
+      double residual_pre = 0, residual_tb = 0;
+      const int seeds = 10;
+      for (int s = 0; s < seeds; ++s) {
+        const auto c = through_bounce_case(m, cs.v, cs.w, 0.002, 500 + static_cast<std::uint64_t>(s), 15, rows);
+        const auto pre = fit_spin(c.before, m, o);
+        ASSERT_TRUE(pre.has_estimate()) << cs.name << ": " << pre.warning;
+        const auto tb = estimation::fit_spin_through_bounce(pre, c.after, m, c.bounce, o);
+        ASSERT_TRUE(tb.before.has_estimate()) << cs.name << ": " << tb.before.warning;
+        ASSERT_TRUE(tb.before.spin.allFinite() && tb.spin_after.allFinite() && tb.covariance_after.allFinite());
+        // The spin after is the fitted one through the bounce model, and the fit is more certain.
+        BallState b;
+        b.velocity = c.bounce.velocity_before;
+        b.spin = tb.before.spin;
+        EXPECT_LT((domain::apply_bounce(b, rows).spin - tb.spin_after).norm(), 1e-9);
+        EXPECT_GT(tb.before.confidence, pre.confidence) << cs.name;
+        err_pre += (pre.spin - cs.w).cwiseAbs() / seeds;
+        err_tb += (tb.before.spin - cs.w).cwiseAbs() / seeds;
+        residual_pre += tb.velocity_residual_before / seeds;
+        residual_tb += tb.velocity_residual / seeds;
+      }
+      std::printf("%s rows, %-9s pre-bounce |error| (%.1f, %.1f, %.1f), through the bounce (%.1f, %.1f, %.1f) "
+                  "rad/s; post-bounce velocity residual %.3f -> %.3f m/s\n",
+                  strong_rows ? "MPI" : "dissertation", cs.name, err_pre.x(), err_pre.y(), err_pre.z(), err_tb.x(),
+                  err_tb.y(), err_tb.z(), residual_pre, residual_tb);
+      if (!strong_rows) {
+        EXPECT_LT((err_tb - err_pre).cwiseAbs().maxCoeff(), 2.5) << cs.name;
+      } else if (cs.w.norm() > 0) {
+        EXPECT_LT(err_tb.x(), 0.75 * err_pre.x()) << cs.name;
+        EXPECT_LT(err_tb.y(), 0.8 * err_pre.y() + 0.5) << cs.name;
+        EXPECT_LT(err_tb.z(), err_pre.z() + 1.5) << cs.name;
+        EXPECT_LT(residual_tb, 0.8 * residual_pre) << cs.name;
+      } else {
+        // Without spin the velocity noise is read as a little spin about the flight direction.
+        EXPECT_LT(err_tb.norm(), 12.0);
+        EXPECT_LT(residual_tb, 0.8 * residual_pre);
+      }
+    }
+  }
+}
+
+TEST(MagnusSpinFit, FitThroughTheBounceRefusesWhatItCannotUse) {
+  const domain::BallFlightModel m;
+  SpinFitOptions o;
+  o.spin_prior_stddev = 30;
+  const auto c = through_bounce_case(m, {-5.5, 0.2, 2.25}, {0, -150, 0}, 0.002, 3, 15);
+  const auto pre = fit_spin(c.before, m, o);
+  ASSERT_TRUE(pre.has_estimate());
+  // Too few post-bounce observations.
+  const std::vector<Observation> three(c.after.begin(), c.after.begin() + 3);
+  const auto few = estimation::fit_spin_through_bounce(pre, three, m, c.bounce, o);
+  EXPECT_EQ(few.before.status, SpinFitStatus::kNoEstimate);
+  EXPECT_EQ(few.before.confidence, 0.0);
+  EXPECT_NE(few.before.warning.find("3 usable post-bounce observation(s), need 6"), std::string::npos)
+      << few.before.warning;
+  // NaN post-bounce observations are not usable; enough others still are.
+  std::vector<Observation> some_nan = c.after;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  some_nan[1].position.x() = nan;
+  some_nan[4].t = nan;
+  EXPECT_TRUE(estimation::fit_spin_through_bounce(pre, some_nan, m, c.bounce, o).before.has_estimate());
+  std::vector<Observation> all_nan(10, Observation{nan, Eigen::Vector3d::Constant(nan)});
+  const auto z = estimation::fit_spin_through_bounce(pre, all_nan, m, c.bounce, o);
+  EXPECT_EQ(z.before.status, SpinFitStatus::kNoEstimate);
+  EXPECT_NE(z.before.warning.find("0 usable"), std::string::npos) << z.before.warning;
+  // No pre-bounce estimate, a NaN contact velocity.
+  const auto none = estimation::fit_spin_through_bounce(estimation::SpinEstimate{}, c.after, m, c.bounce, o);
+  EXPECT_NE(none.before.warning.find("no pre-bounce estimate"), std::string::npos);
+  auto bad = c.bounce;
+  bad.velocity_before.x() = nan;
+  EXPECT_EQ(estimation::fit_spin_through_bounce(pre, c.after, m, bad, o).before.status, SpinFitStatus::kNoEstimate);
+  bad = c.bounce;
+  bad.velocity_stddev = 0;
+  EXPECT_THROW(estimation::fit_spin_through_bounce(pre, c.after, m, bad, o), std::invalid_argument);
 }
 
 }  // namespace

@@ -306,6 +306,54 @@ TEST(EstimatorNodes, MagnusSpinCarriesItsFitThroughTheChosenBounceModelUntilACon
   if (confident.post_fits > 0) EXPECT_GE(confident.lowest_post_fit_confidence, confident.carried_confidence);
 }
 
+// fit_through_bounce: after the bounce MagnusSpin refits the pre-bounce spin with the post-bounce
+// observations (the velocity after the contact, the post-bounce fit) and carries that one; the
+// net-side estimates before the bounce are the same as without it.
+TEST(EstimatorNodes, MagnusSpinFitsThroughTheBounceAfterEnoughPostBounceObservations) {
+  const Eigen::Vector3d spin(30, 150, 20);
+  const SyntheticFlight f = synthetic_flight(incoming(spin), 0.001, 23);
+  scripts()["through"] = f.observations;
+  ASSERT_TRUE(f.truth.bounce.has_value());
+  const double tb = f.truth.bounce->before.t;
+  const Eigen::Vector3d truth_after = f.truth.bounce->after.spin;
+  auto run = [&](const std::string& params, const char* key) {
+    Captured cap;
+    const RunResult r = run_yaml(spin_source_yaml("through", params), &cap);
+    EXPECT_TRUE(r.ok) << r.error;
+    if (key) EXPECT_GT(r.summary.at("spin").at(key).get<std::int64_t>(), 0);
+    return cap.of<msg::SpinEstimate>("spin.spin");
+  };
+  const auto plain = run("{}", nullptr);
+  const auto through = run("{fit_through_bounce: true, through_bounce_min_observations: 6}", "fitted_through_bounce");
+  ASSERT_EQ(plain.size(), through.size());
+  int refitted = 0, post = 0;
+  Eigen::Vector3d last_plain = Eigen::Vector3d::Zero(), last_through = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < plain.size(); ++i) {
+    const auto& [t, a] = plain[i];
+    const auto& b = through[i].second;
+    if (t.to_seconds() <= tb) {
+      EXPECT_EQ(a.spin, b.spin);  // before the bounce nothing changes
+      EXPECT_EQ(a.valid, b.valid);
+      continue;
+    }
+    ++post;
+    if (b.valid && b.source == msg::SpinEstimate::Source::kCarriedThroughBounce &&
+        b.note.find("refitted through the bounce") != std::string::npos) {
+      ++refitted;
+      last_through = b.spin;
+      last_plain = a.spin;
+      EXPECT_GE(b.confidence, a.confidence - 1e-12) << b.note;
+    }
+  }
+  // From the 6th post-bounce observation on, the refit stands.
+  EXPECT_GE(refitted, post - 6 - 2) << post;
+  std::printf("spin after the bounce: truth (%.1f, %.1f, %.1f), carried (%.1f, %.1f, %.1f), refitted (%.1f, %.1f, %.1f)\n",
+              truth_after.x(), truth_after.y(), truth_after.z(), last_plain.x(), last_plain.y(), last_plain.z(),
+              last_through.x(), last_through.y(), last_through.z());
+  EXPECT_LT((last_through - truth_after).norm(), (last_plain - truth_after).norm() + 3.0);
+  EXPECT_LT((last_through - truth_after).norm(), 25.0);
+}
+
 // The expected spin (expect_from_flights): an approaching flight's opening segment starts with
 // the mean of the recent approaching flights' opening fits, with a confidence from their spread,
 // and keeps it until a fit at least as confident; flights moving away neither get nor feed it;

@@ -10,7 +10,8 @@
 //             evidence_* and cv_row_weights / cv_holdout_fraction / cv_min_holdout; magnus_spin_fit.h),
 //             confidence_scale, max_condition_number, max_spin, max_stddev (plausibility: a fit
 //             above either is published valid=false and counted as `implausible`), accept_ill_conditioned,
-//             carry_through_bounce, carry_until, expect_from_flights; the physics group ball.* (k_M!), the
+//             carry_through_bounce, carry_until, fit_through_bounce (+ through_bounce_velocity_stddev,
+//             through_bounce_min_observations), expect_from_flights; the physics group ball.* (k_M!), the
 //             bounce group and the segmentation group.
 // Per flight segment a cubic is fitted per axis and M w = a solved by least squares
 // (MagnusSpinFitter). The fit divides by k_M: use the SAME ball.k_m here and in the nodes that use
@@ -26,6 +27,13 @@
 // the carried spin. Why: the first post-bounce fits rest on a short arc (12-20 observations) and
 // are near-worthless (closed-loop serves, seed 1: hitting-spin error w_y +78 +- 78 rad/s with
 // them, +2 +- 13 with the carried spin; their confidence 0.00-0.05 against the carried 0.7).
+// fit_through_bounce: once the post-bounce segment has through_bounce_min_observations, the
+// carried spin is the pre-bounce fit refitted with them (fit_spin_through_bounce: the velocity
+// just after the contact against the bounce model's spin terms, and the post-bounce fit where
+// there is one) and put through the bounce model; it stands like the carried spin. Why: the
+// post-bounce flight measures the spin the pre-bounce arc shows worst (the component along the
+// flight), and the predictions made after the bounce use this spin. The estimates before the
+// bounce do not change.
 // Expected spin (expect_from_flights = N > 0): a flight's opening segment (up to its first
 // bounce) that approaches the robot starts with the mean of the last N approaching flights'
 // opening spins (each flight's last fit there), confidence exp(-|their stddev| / confidence_scale),

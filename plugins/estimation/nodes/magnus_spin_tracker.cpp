@@ -54,6 +54,15 @@ void MagnusSpinTracker::add_params(NodeSpec& s) {
       .param(ParamSpec::choice("carry_until", "confident_fit", {"first_fit", "confident_fit"})
                  .doc("The carried (or expected) spin gives way to the segment's first fit, or to the first one at "
                       "least as confident as it."))
+      .param(ParamSpec::boolean("fit_through_bounce", false)
+                 .doc("After a bounce, refit the pre-bounce spin with the post-bounce observations (the velocity just "
+                      "after the contact through the bounce model's spin terms, and the post-bounce segment's own fit "
+                      "where it has one) and carry that one through the bounce model instead (magnus_spin_fit.h)."))
+      .param(ParamSpec::real("through_bounce_velocity_stddev", 0.1).unit("m/s").range(1e-4, 100)
+                 .doc("fit_through_bounce: noise per axis of the post-bounce velocity against the bounce model's "
+                      "(the velocity estimates' and the model's own error)."))
+      .param(ParamSpec::integer("through_bounce_min_observations", 6).range(4, 10000)
+                 .doc("fit_through_bounce: fewest post-bounce observations before the refit."))
       .param(ParamSpec::integer("expect_from_flights", 0).range(0, 1000)
                  .doc("An approaching flight's opening segment starts with the mean opening spin of the last this "
                       "many approaching flights (0 = none; see estimation/MagnusSpin)."));
@@ -97,7 +106,12 @@ MagnusSpinTracker::MagnusSpinTracker(const Params& p) {
   carry_until_confident_ = p.text("carry_until") == "confident_fit";
   expect_from_ = static_cast<std::size_t>(p.integer("expect_from_flights"));
   max_obs_ = o.max_observations;
+  through_bounce_ = p.boolean("fit_through_bounce");
+  through_bounce_velocity_stddev_ = p.real("through_bounce_velocity_stddev");
+  through_bounce_min_ = static_cast<int>(p.integer("through_bounce_min_observations"));
+  fit_options_ = o;
   const auto model = model_from_params(p);
+  model_.emplace(model);
   k_m_ = model.k_m();
   bounce_ = bounce_model_from_params(p, model.radius());
   fitter_.emplace(model, o);
@@ -113,6 +127,7 @@ void MagnusSpinTracker::report(NodeContext& ctx) const {
   ctx.report("rejected", rejected_);
   ctx.report("implausible", implausible_);
   ctx.report("flights", flights_);
+  if (through_bounce_) ctx.report("fitted_through_bounce", fitted_through_bounce_);
 }
 
 std::string MagnusSpinTracker::k_m_text() const {
@@ -149,13 +164,27 @@ MagnusSpinTracker::Update MagnusSpinTracker::add(const msg::BallObservation& m, 
     segment_.clear();
     carried_.reset();
     last_fit_.reset();
+    pre_bounce_fit_.reset();
   } else if (step.bounce) {
     end_opening_segment();
     // The spin published last goes through the bounce: the fit, or the carried spin still
     // standing in for the post-bounce fits of an earlier bounce.
     std::optional<SubstituteSpin> before_bounce;
-    if (carry_until_confident_ && carried_) before_bounce = carried_;
-    else if (last_fit_) before_bounce = SubstituteSpin{last_fit_->spin, last_fit_->confidence, last_fit_->covariance, false};
+    pre_bounce_fit_.reset();
+    if (carry_until_confident_ && carried_) {
+      before_bounce = carried_;
+    } else if (last_fit_) {
+      before_bounce = SubstituteSpin{last_fit_->spin, last_fit_->confidence, last_fit_->covariance, false};
+      if (through_bounce_ && segment_.size() >= 4) {
+        const std::vector<Observation> last(segment_.end() - std::min<std::ptrdiff_t>(12, segment_.size()),
+                                            segment_.end());
+        if (const auto quad = TrajectoryPolynomial::fit(last, 2)) {
+          pre_bounce_fit_ = last_fit_;
+          bounce_time_ = step.segment.bounce_time;
+          velocity_before_ = quad->velocity(bounce_time_);
+        }
+      }
+    }
     carried_.reset();
     if (segment_.size() >= 3) {
       const std::vector<Observation> pts(segment_.begin(), segment_.end());
@@ -181,6 +210,7 @@ MagnusSpinTracker::Update MagnusSpinTracker::add(const msg::BallObservation& m, 
     expectation_offered_ = true;
     carried_ = expectation();
   }
+  if (pre_bounce_fit_ && carried_ && !carried_->expected) refit_through_bounce();
   const SpinEstimate fit = fitter_->add(obs);
   u.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   out.flight = step.flight;
@@ -222,7 +252,9 @@ MagnusSpinTracker::Update MagnusSpinTracker::add(const msg::BallObservation& m, 
     out.note = (carried_->expected
                     ? "expected: the mean opening spin of the last " + std::to_string(recent_openings_.size()) +
                           " approaching flights (" + why + ")"
-                    : "pre-bounce magnus fit carried through the bounce model (" + why + ")") +
+                    : std::string(carried_->through_bounce ? "pre-bounce magnus fit refitted through the bounce, "
+                                                           : "pre-bounce magnus fit ") +
+                          "carried through the bounce model (" + why + ")") +
                "; " + k_m_text();
   } else {
     ++no_estimates_;
@@ -231,6 +263,21 @@ MagnusSpinTracker::Update MagnusSpinTracker::add(const msg::BallObservation& m, 
     out.note = (fit.warning.empty() ? std::string("magnus fit: no estimate") : fit.warning) + "; " + k_m_text();
   }
   return u;
+}
+
+void MagnusSpinTracker::refit_through_bounce() {
+  BounceConstraint bc;
+  bc.time = bounce_time_;
+  bc.velocity_before = velocity_before_;
+  bc.bounce = [this](const domain::BallState& b) { return bounce_.apply(b); };
+  bc.velocity_stddev = through_bounce_velocity_stddev_;
+  bc.min_observations_after = through_bounce_min_;
+  if (static_cast<int>(segment_.size()) < through_bounce_min_) return;
+  const std::vector<Observation> after(segment_.begin(), segment_.end());
+  const ThroughBounceFit tb = fit_spin_through_bounce(*pre_bounce_fit_, after, *model_, bc, fit_options_);
+  if (!tb.before.has_estimate() || !tb.spin_after.allFinite() || !tb.covariance_after.allFinite()) return;
+  ++fitted_through_bounce_;
+  carried_ = SubstituteSpin{tb.spin_after, tb.before.confidence, tb.covariance_after, false, true};
 }
 
 bool MagnusSpinTracker::approaching() const {

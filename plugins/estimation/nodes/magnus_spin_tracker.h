@@ -58,13 +58,29 @@ class MagnusSpinTracker {
     double confidence = 0;
     Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
     bool expected = false;
+    bool through_bounce = false;  // the pre-bounce spin refitted through the bounce (fit_through_bounce)
   };
   bool approaching() const;
   void end_opening_segment();
   std::optional<SubstituteSpin> expectation() const;
   std::string k_m_text() const;
 
+  // fit_through_bounce: the pre-bounce spin refitted with the post-bounce observations
+  // (fit_spin_through_bounce), put through the bounce model in place of the carried one.
+  void refit_through_bounce();
+
   std::optional<MagnusSpinFitter> fitter_;
+  std::optional<domain::BallFlightModel> model_;
+  SpinFitOptions fit_options_;
+  bool through_bounce_ = false;
+  double through_bounce_velocity_stddev_ = 0.1;
+  int through_bounce_min_ = 6;
+  // The first bounce of the segment with a fit of its own: that fit, the contact time and the
+  // velocity just before it (a quadratic through the last pre-bounce observations).
+  std::optional<SpinEstimate> pre_bounce_fit_;
+  double bounce_time_ = 0;
+  Eigen::Vector3d velocity_before_ = Eigen::Vector3d::Zero();
+  std::int64_t fitted_through_bounce_ = 0;
   std::optional<FlightSplitter> book_;
   TableBounceModel bounce_;
   std::deque<Observation> segment_;

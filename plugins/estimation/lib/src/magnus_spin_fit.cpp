@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <limits>
 #include <optional>
+#include <string>
+#include <vector>
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
@@ -356,6 +358,119 @@ SpinEstimate fit_spin(std::span<const Observation> input, const domain::BallFlig
                   out.spin.norm(), options.max_spin, stddev_norm, options.max_stddev, out.residual_rms, n);
     if (!out.warning.empty()) out.warning += "; ";
     out.warning += buf;
+  }
+  return out;
+}
+
+ThroughBounceFit fit_spin_through_bounce(const SpinEstimate& pre, std::span<const Observation> input,
+                                         const domain::BallFlightModel& model, const BounceConstraint& bc,
+                                         const SpinFitOptions& options) {
+  validate(options);
+  ThroughBounceFit out;
+  out.before.status = SpinFitStatus::kNoEstimate;
+  auto refuse = [&](const std::string& why) {
+    out.before.warning = "spin fit through the bounce: " + why;
+    out.before.confidence = 0;
+    return out;
+  };
+  if (!(bc.velocity_stddev > 0) || !std::isfinite(bc.velocity_stddev) || bc.min_observations_after < 4 || !bc.bounce)
+    throw std::invalid_argument("BounceConstraint: need velocity_stddev > 0, min_observations_after >= 4 and a bounce model");
+  if (!pre.has_estimate()) return refuse("no pre-bounce estimate");
+  if (!pre.spin.allFinite() || !pre.covariance.allFinite() || !(pre.covariance.trace() > 0))
+    return refuse("the pre-bounce estimate has no usable covariance");
+  if (!std::isfinite(bc.time) || !bc.velocity_before.allFinite()) return refuse("non-finite contact time or velocity");
+  std::vector<Observation> after;
+  after.reserve(input.size());
+  for (const auto& o : input)
+    if (std::isfinite(o.t) && o.position.allFinite() && o.t >= bc.time && (after.empty() || o.t > after.back().t))
+      after.push_back(o);
+  if (static_cast<int>(after.size()) < bc.min_observations_after)
+    return refuse(std::to_string(after.size()) + " usable post-bounce observation(s), need " +
+                  std::to_string(bc.min_observations_after));
+  // The velocity just after the contact: a quadratic through the first post-bounce observations
+  // (a short stretch, where drag and Magnus bend it little).
+  const std::size_t first = std::min<std::size_t>(after.size(), 12);
+  const auto poly = TrajectoryPolynomial::fit(std::span<const Observation>(after).first(first), 2);
+  if (!poly) return refuse("the post-bounce polynomial fit failed");
+  out.velocity_after = poly->velocity(bc.time);
+  if (!out.velocity_after.allFinite()) return refuse("non-finite post-bounce velocity");
+  // The post-bounce segment's own Magnus fit, where it has one: a measurement of the spin after.
+  std::optional<SpinEstimate> post;
+  {
+    SpinEstimate f = fit_spin(after, model, options);
+    if (f.has_estimate() && f.covariance.allFinite() && f.covariance.trace() > 0) post = f;
+  }
+  auto contact = [&](const Eigen::Vector3d& w) {
+    domain::BallState b;
+    b.t = bc.time;
+    b.velocity = bc.velocity_before;
+    b.spin = w;
+    return bc.bounce(b);
+  };
+  // The fits' covariances count every row as independent; the rows of one cubic are not, so
+  // both are widened by 1 / evidence_row_weight, the fraction of an independent row each counts as.
+  const double widen = 1.0 / options.evidence_row_weight;
+  const Eigen::Matrix3d c0_inv = (widen * pre.covariance).inverse();
+  if (!c0_inv.allFinite()) return refuse("the pre-bounce covariance is singular");
+  const double rv = 1.0 / (bc.velocity_stddev * bc.velocity_stddev);
+  Eigen::Matrix3d post_inv = Eigen::Matrix3d::Zero();
+  if (post) {
+    post_inv = (widen * post->covariance).inverse();
+    if (!post_inv.allFinite()) post.reset();
+  }
+  out.used_post_bounce_fit = post.has_value();
+  Eigen::Vector3d w = pre.spin;
+  out.velocity_residual_before = (out.velocity_after - contact(w).velocity).norm();
+  Eigen::Matrix3d info = c0_inv;
+  constexpr double kStep = 1.0;  // rad/s: central differences
+  for (int iter = 0; iter < 4; ++iter) {
+    const domain::BallState at = contact(w);
+    if (!at.velocity.allFinite() || !at.spin.allFinite()) return refuse("the bounce model gave a non-finite state");
+    Eigen::Matrix3d jv, jw;
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d d = Eigen::Vector3d::Zero();
+      d(k) = kStep;
+      const domain::BallState p = contact(w + d), m = contact(w - d);
+      jv.col(k) = (p.velocity - m.velocity) / (2 * kStep);
+      jw.col(k) = (p.spin - m.spin) / (2 * kStep);
+    }
+    // Normal equations of the prior (w0, C0), the velocity rows and the post-bounce spin rows.
+    info = c0_inv + rv * jv.transpose() * jv;
+    Eigen::Vector3d g = c0_inv * (pre.spin - w) + rv * jv.transpose() * (out.velocity_after - at.velocity);
+    if (post) {
+      info += jw.transpose() * post_inv * jw;
+      g += jw.transpose() * post_inv * (post->spin - at.spin);
+    }
+    const Eigen::LDLT<Eigen::Matrix3d> ldlt(info);
+    if (ldlt.info() != Eigen::Success) return refuse("singular normal equations");
+    const Eigen::Vector3d step = ldlt.solve(g);
+    if (!step.allFinite()) return refuse("non-finite step");
+    w += step;
+    if (step.norm() < 1e-6) break;
+  }
+  const Eigen::Matrix3d cov = info.inverse();
+  const domain::BallState at = contact(w);
+  if (!w.allFinite() || !cov.allFinite() || !at.spin.allFinite()) return refuse("non-finite solution");
+  Eigen::Matrix3d jw;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Vector3d d = Eigen::Vector3d::Zero();
+    d(k) = kStep;
+    jw.col(k) = (contact(w + d).spin - contact(w - d).spin) / (2 * kStep);
+  }
+  out.before = pre;
+  out.before.spin = w;
+  // Reported in the fits' own (row-independent) units, as fit_spin's, so confidences compare.
+  out.before.covariance = cov / widen;
+  out.before.stddev = out.before.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
+  out.before.confidence = std::exp(-out.before.stddev.norm() / options.confidence_scale);
+  out.before.observations_used = pre.observations_used + static_cast<int>(after.size());
+  out.before.warning.clear();
+  out.velocity_residual = (out.velocity_after - at.velocity).norm();
+  out.spin_after = at.spin;
+  out.covariance_after = jw * out.before.covariance * jw.transpose();
+  if (w.norm() > options.max_spin) {
+    out.before.status = SpinFitStatus::kImplausible;
+    out.before.warning = "spin fit through the bounce: implausible |w| = " + std::to_string(w.norm()) + " rad/s";
   }
   return out;
 }

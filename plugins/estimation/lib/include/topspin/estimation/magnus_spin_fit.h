@@ -69,6 +69,7 @@
 #pragma once
 
 #include <deque>
+#include <functional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -167,6 +168,44 @@ struct SpinEstimate {
 // times must increase.
 SpinEstimate fit_spin(std::span<const Observation> observations, const domain::BallFlightModel& model,
                       const SpinFitOptions& options = {});
+
+// The fit through the bounce: a flight observed past its first bounce, the spin before it that
+// explains both the pre-bounce arc and the post-bounce velocity. The bounce model's spin terms
+// turn the spin into a velocity change at the contact (backspin slows the ball, sidespin and
+// the spin about the flight direction turn it sideways), so the velocity just after the bounce
+// measures the spin, and best the components the Magnus rows see worst (the one along the
+// flight). The pre-bounce fit (w0, its covariance C0 widened by 1 / evidence_row_weight: the
+// rows of one cubic are correlated) is the prior; the velocity after the
+// bounce, v_a (a quadratic through the first post-bounce observations at the contact time), is
+// the measurement of bounce(v_b, w).velocity with noise velocity_stddev per axis (the bounce
+// model's own error and v_a's), and where the post-bounce segment allows a Magnus fit of its own
+// (fit_spin with the same options), that fit is a second measurement, of bounce(v_b, w).spin.
+// Gauss-Newton (the Jacobians by central differences, so the linear and the friction bounce
+// model alike), a few iterations.
+struct BounceConstraint {
+  double time = 0;                                       // s: the contact
+  Eigen::Vector3d velocity_before = Eigen::Vector3d::Zero();  // m/s: just before the contact
+  // The table contact: the ball just after it (same t and position) for the ball just before.
+  std::function<domain::BallState(const domain::BallState&)> bounce;
+  double velocity_stddev = 0.1;   // m/s, per axis, > 0
+  int min_observations_after = 6; // fewest post-bounce observations (>= 4)
+};
+
+struct ThroughBounceFit {
+  // The pre-bounce spin fitted through the bounce (status kNoEstimate with the reason in
+  // warning when it cannot be: no pre-bounce estimate, too few post-bounce observations, ...).
+  SpinEstimate before;
+  Eigen::Vector3d spin_after = Eigen::Vector3d::Zero();        // rad/s: bounce(v_b, w).spin
+  Eigen::Matrix3d covariance_after = Eigen::Matrix3d::Zero();  // rad^2/s^2
+  Eigen::Vector3d velocity_after = Eigen::Vector3d::Zero();    // m/s: v_a, observed
+  double velocity_residual_before = 0;  // m/s: |v_a - bounce(v_b, w0).velocity|, the pre-bounce fit's
+  double velocity_residual = 0;         // m/s: the same with the fitted w
+  bool used_post_bounce_fit = false;    // the post-bounce Magnus fit was a measurement too
+};
+
+ThroughBounceFit fit_spin_through_bounce(const SpinEstimate& pre_bounce_fit, std::span<const Observation> after,
+                                         const domain::BallFlightModel& model, const BounceConstraint& bounce,
+                                         const SpinFitOptions& options = {});
 
 // Streaming wrapper: keeps the segment's observations and refits on every add().
 class MagnusSpinFitter {
