@@ -19,6 +19,7 @@
 #include "topspin/estimation/ekf_estimator.h"
 #include "topspin/estimation/flight_tracker.h"
 #include "topspin/estimation/lm_state_estimator.h"
+#include "topspin/domain/ball_bounce.h"
 #include "topspin/estimation/magnus_spin_fit.h"
 #include "topspin/estimation/polynomial_state_estimator.h"
 
@@ -110,5 +111,24 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const auto spin = topspin::estimation::fit_spin(all, model);
   require(spin.spin.allFinite());
   require(std::isfinite(spin.confidence) && spin.confidence >= 0 && spin.confidence <= 1);
+  // The prior's weight by cross-validation, and the fit through a bounce at the middle time.
+  topspin::estimation::SpinFitOptions cv;
+  cv.prior_weight = topspin::estimation::SpinPriorWeight::kCrossValidation;
+  const auto cv_spin = topspin::estimation::fit_spin(all, model, cv);
+  require(cv_spin.spin.allFinite());
+  require(std::isfinite(cv_spin.confidence) && cv_spin.confidence >= 0 && cv_spin.confidence <= 1);
+  if (!all.empty()) {
+    const std::size_t half = all.size() / 2;
+    topspin::estimation::BounceConstraint bc;
+    bc.time = all[half].t;
+    bc.velocity_before = Eigen::Vector3d(-4.0, 0.1, -2.0);
+    bc.bounce = [](const topspin::domain::BallState& b) { return topspin::domain::apply_bounce(b); };
+    const auto pre = topspin::estimation::fit_spin(std::span(all).first(half), model);
+    const auto tb = topspin::estimation::fit_spin_through_bounce(pre, std::span(all).subspan(half), model, bc);
+    require(tb.before.spin.allFinite() && tb.spin_after.allFinite());
+    require(std::isfinite(tb.before.confidence) && tb.before.confidence >= 0 && tb.before.confidence <= 1);
+    if (tb.before.status == topspin::estimation::SpinFitStatus::kNoEstimate)
+      require(tb.before.confidence == 0 && !tb.before.warning.empty());
+  }
   return 0;
 }

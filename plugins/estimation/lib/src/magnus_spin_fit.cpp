@@ -144,6 +144,8 @@ domain::BallState fit_state(domain::BallState state, std::span<const Observation
     Eigen::Vector3d sr = Eigen::Vector3d::Zero(), srd = Eigen::Vector3d::Zero();
     domain::BallState s = state;
     for (auto it = fitted.rbegin(); it != fitted.rend(); ++it) {
+      // integrate() refuses a non-finite state: a diverged candidate gives up here.
+      if (!s.is_finite()) return s;
       s = model.integrate(s, it->t - s.t, max_step);
       const double dt = it->t - state.t;
       const Eigen::Vector3d r = it->position - s.position;
@@ -201,12 +203,14 @@ std::optional<CvChoice> cross_validate(std::span<const Observation> obs, const d
     if (!s.position.allFinite() || !s.velocity.allFinite()) continue;
     double sum = 0, sum2 = 0;
     for (const auto& p : held) {
+      if (!s.is_finite()) break;
       s = model.integrate(s, p.t - s.t, kMaxStep);
       const double e2 = (s.position - p.position).squaredNorm();
       sum += e2;
       sum2 += e2 * e2;
     }
     const double m = static_cast<double>(held.size());
+    if (!s.is_finite()) continue;
     const double mse = sum / m;
     const double se = std::sqrt(std::max(0.0, sum2 / m - mse * mse) / m);
     if (std::isfinite(mse) && std::isfinite(se)) scored.push_back({c, mse, se});
@@ -369,9 +373,9 @@ ThroughBounceFit fit_spin_through_bounce(const SpinEstimate& pre, std::span<cons
   ThroughBounceFit out;
   out.before.status = SpinFitStatus::kNoEstimate;
   auto refuse = [&](const std::string& why) {
-    out.before.warning = "spin fit through the bounce: " + why;
-    out.before.confidence = 0;
-    return out;
+    ThroughBounceFit none;
+    none.before.warning = "spin fit through the bounce: " + why;
+    return none;
   };
   if (!(bc.velocity_stddev > 0) || !std::isfinite(bc.velocity_stddev) || bc.min_observations_after < 4 || !bc.bounce)
     throw std::invalid_argument("BounceConstraint: need velocity_stddev > 0, min_observations_after >= 4 and a bounce model");
@@ -463,6 +467,7 @@ ThroughBounceFit fit_spin_through_bounce(const SpinEstimate& pre, std::span<cons
   out.before.covariance = cov / widen;
   out.before.stddev = out.before.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
   out.before.confidence = std::exp(-out.before.stddev.norm() / options.confidence_scale);
+  if (!std::isfinite(out.before.confidence) || !out.before.stddev.allFinite()) return refuse("non-finite covariance");
   out.before.observations_used = pre.observations_used + static_cast<int>(after.size());
   out.before.warning.clear();
   out.velocity_residual = (out.velocity_after - at.velocity).norm();
