@@ -125,6 +125,48 @@ TEST(ModelStroke, ClosesTheFaceForTopspinAndForAFasterRisingBall) {
   EXPECT_GT(fast_rise.action(policy::kPitch), slow_rise.action(policy::kPitch));
 }
 
+// Two speeds that both reach the target: kNearest takes whichever lands a fraction of a
+// millimetre nearer (both, over a set of rally balls), so its choice follows the prediction's
+// noise; kFirstOnTarget keeps the first.
+TEST(ModelStroke, FirstOnTargetKeepsThePreferredSpeedWhereNearestFlips) {
+  policy::ModelStrokeOptions nearest;
+  nearest.speeds = {1.2, 1.6};
+  policy::ModelStrokeOptions first = nearest;
+  first.speed_choice = policy::ModelStrokeOptions::SpeedChoice::kFirstOnTarget;
+  int nearest_fast = 0, first_fast = 0, both_reach = 0;
+  for (int i = 0; i < 40; ++i) {
+    // Rally balls, topspin and backspin, rising slowly and fast.
+    policy::StateVector s = rally_ball(0.4 + 0.1 * (i % 10), i < 20 ? -160.0 + 3 * i : -10.0 - i % 7, 0.01 * (i % 3));
+    const auto n = policy::model_stroke(s, nearest);
+    const auto f = policy::model_stroke(s, first);
+    ASSERT_TRUE(n.ok && f.ok);
+    policy::ModelStrokeOptions slow = nearest, fast = nearest;
+    slow.speeds = {1.2};
+    fast.speeds = {1.6};
+    const auto a = policy::model_stroke(s, slow), b = policy::model_stroke(s, fast);
+    ASSERT_TRUE(a.ok && b.ok);
+    if (a.error <= first.tolerance && b.error <= first.tolerance) ++both_reach;
+    EXPECT_DOUBLE_EQ(n.error, std::min(a.error, b.error));  // nearest: the better of the two
+    EXPECT_DOUBLE_EQ(f.action(policy::kSpeed), a.error <= first.tolerance ? 1.2 : n.action(policy::kSpeed));
+    nearest_fast += n.action(policy::kSpeed) > 1.4;
+    first_fast += f.action(policy::kSpeed) > 1.4;
+  }
+  EXPECT_EQ(both_reach, 40);
+  EXPECT_GT(nearest_fast, 0);
+  EXPECT_LT(nearest_fast, 40);
+  EXPECT_EQ(first_fast, 0);
+}
+
+TEST(ModelStroke, FirstOnTargetFallsBackToTheNearestWhenTheFirstSpeedFallsShort) {
+  policy::ModelStrokeOptions o;
+  o.speeds = {0.3, 1.6};  // 0.3 m/s does not carry a backspin ball to 2.4 m
+  o.speed_choice = policy::ModelStrokeOptions::SpeedChoice::kFirstOnTarget;
+  const auto m = policy::model_stroke(rally_ball(0.6, -10), o);
+  ASSERT_TRUE(m.ok);
+  EXPECT_DOUBLE_EQ(m.action(policy::kSpeed), 1.6);
+  EXPECT_LT(m.error, 0.01);
+}
+
 TEST(ModelStroke, AimsAcrossForATargetOffTheCentreLine) {
   policy::ModelStrokeOptions o;
   o.target = policy::GoalVector(2.2, 0.3);

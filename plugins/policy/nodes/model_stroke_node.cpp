@@ -5,8 +5,9 @@
 //                          policy/HeuristicStroke and policy/LearnedStroke by one YAML line)
 //   produces  target     : topspin.StrokeTarget (one per prediction, same stamp; its note holds the
 //                          model's predicted landing point)
-//   params    target, speeds; the rubber (rubber_restitution, rubber_restitution_slope,
-//             rubber_min_restitution, rubber_friction, rubber_tangential_restitution); the ball
+//   params    target, speeds, speed_choice (which of several speeds wins); the rubber
+//             (rubber_restitution, rubber_restitution_slope, rubber_min_restitution,
+//             rubber_friction, rubber_tangential_restitution); the ball
 //             physics group (domain_params/ball_physics_params.h: ball.k_d, ball.k_m, ball.gravity,
 //             ball.radius, ...: the estimators' group, so the graph's settings.ball sets both); net_clearance;
 //             yaw/pitch ranges; roll; min_hit_height, max_hit_delay (a low rising ball is met
@@ -41,7 +42,11 @@ class ModelStrokeNode final : public Node {
         .output(kTarget)
         .param(ParamSpec::reals("target", {2.4, 0.0}).size(2).unit("m").doc("Target point (x, y) on the opponent's half."))
         .param(ParamSpec::reals("speeds", d.speeds).unit("m/s").range(0.05, 5.0)
-                   .doc("Racket speeds toward the opponent (+x) to try; the one whose return lands nearest the target wins."))
+                   .doc("Racket speeds toward the opponent (+x) to try (speed_choice says which wins)."))
+        .param(ParamSpec::choice("speed_choice", "nearest", {"nearest", "first_on_target"})
+                   .doc("nearest: the speed whose return lands nearest the target; first_on_target: the first speed in "
+                        "the list whose return lands on the target (within the model's tolerance), else the nearest - "
+                        "the choice does not flip between speeds that both reach it as the prediction is updated."))
         .param(ParamSpec::real("rubber_restitution", d.rubber.restitution).range(0, 1)
                    .doc("Normal restitution ball-rubber at vanishing impact speed."))
         .param(ParamSpec::real("rubber_restitution_slope", d.rubber.restitution_slope).unit("s/m").range(0, 1)
@@ -79,6 +84,8 @@ class ModelStrokeNode final : public Node {
     ModelStrokeOptions o;
     o.target = GoalVector(p.reals("target")[0], p.reals("target")[1]);
     o.speeds = p.reals("speeds");
+    o.speed_choice = p.text("speed_choice") == "first_on_target" ? ModelStrokeOptions::SpeedChoice::kFirstOnTarget
+                                                                  : ModelStrokeOptions::SpeedChoice::kNearest;
     o.table = domain_params::table_from_params(p);
     o.rubber.restitution = p.real("rubber_restitution");
     o.rubber.restitution_slope = p.real("rubber_restitution_slope");

@@ -163,6 +163,7 @@ ModelStrokeResult model_stroke(const StateVector& state, const ModelStrokeOption
   }
   double best_error = std::numeric_limits<double>::infinity();
   for (const double speed : o.speeds) {
+    if (o.speed_choice == ModelStrokeOptions::SpeedChoice::kFirstOnTarget && best.ok && best_error <= o.tolerance) break;
     // Start: the pitch of the scan with the best score (landing error + height_weight * height
     // halfway: two face angles land on the target, a flat return and a lob; the flat one wins).
     ActionVector a(yaw0, o.pitch_min, speed);

@@ -45,6 +45,14 @@ struct ModelStrokeOptions {
   GoalVector target = GoalVector(2.4, 0.0);
   // Racket speeds toward the opponent (+x) to try [m/s]. Default {1.2}.
   std::vector<double> speeds = {1.2};
+  // How one of several speeds is chosen. kNearest: the speed whose return lands nearest the
+  // target. kFirstOnTarget: `speeds` is an order of preference, the first whose return lands
+  // within `tolerance` of the target wins (the nearest when none does). Why the second: when two
+  // speeds both reach the target their residual errors differ by a millimetre or less, and
+  // kNearest then flips between them from one prediction to the next; every flip moves the stroke
+  // the robot is preparing (with EKI, each one a new preparation pose). Default kNearest.
+  enum class SpeedChoice { kNearest, kFirstOnTarget };
+  SpeedChoice speed_choice = SpeedChoice::kNearest;
   // Rubber model of the racket's hitting face. Defaults: domain/racket_rebound.h.
   domain::RacketReboundOptions rubber;
   // Flight model of the return (eq. 3.1). Set k_d / k_m / gravity to the calibrated values the
