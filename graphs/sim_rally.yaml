@@ -44,6 +44,10 @@
 #     speeds = [1.2, 1.6] m/s (default [1.2]): the faster stroke reaches the target with the
 #     backspin balls that 1.2 m/s leaves short (300 s, seeds 1-4: 97.5 % returned against 93.0 %;
 #     [1.6] 96.0, [1.2, 1.4, 1.6] 97.6, [1.2, 1.5, 1.8] 95.8, [1.4, 1.8] 93.9, [1.2, 1.6, 2.0] 89.7).
+#     speed_choice = first_on_target (default nearest): 1.2 m/s whenever it lands on the target,
+#     1.6 only where it does not; with nearest the stroke flipped between the two from one
+#     prediction to the next, and over EKI each flip was a new preparation pose (4 x 600 s: EKI
+#     54.4 -> 64.3 % returns, joint RSI 96.9 -> 97.5 %, Cartesian 94.9 -> 94.8 %; docs/rally.md).
 #   tool_offset (&adapter) = (0.15, 0, -0.10) m on planner, RSI client and controller (default
 #     (0.15, 0, 0)): an adapter that holds the blade centre 0.10 m below the flange axis, so the
 #     forearm stays above low balls (with the default the forearm or the racket rim meets the
@@ -86,7 +90,7 @@ nodes:
              bounce_vy_to_wx: *bounce_vy_to_wx, bounce_vx_to_wy: *bounce_vx_to_wy, bounce_spin_keep: *bounce_spin_keep}
   stroke:
     type: policy/ModelStroke
-    params: {target: [2.4, 0.0], speeds: [1.2, 1.6], min_hit_height: 0.14}
+    params: {target: [2.4, 0.0], speeds: [1.2, 1.6], speed_choice: first_on_target, min_hit_height: 0.14}
   planner:
     type: robot/MotionPlanner
     params:

@@ -14,6 +14,7 @@ nodes:
       target: [2.4, 0.0]
       min_hit_height: ~
       speeds: ~
+      speed_choice: ~
       topspin_spin_y: -160.0
       topspin_pitch_deg: 8.0
       backspin_spin_y: 0.0
