@@ -110,7 +110,7 @@ edges:
   - {from: observe.observations, to: filter.observations, name: observations}
   - {from: filter.filtered, to: spin.observations}
   - {from: filter.filtered, to: estimator.observations}
-  - {from: spin.spin, to: estimator.spin}
+  - {from: spin.spin, to: estimator.spin, name: spin_to_estimator}
   - {from: estimator.state, to: predictor.state, name: state_to_predictor}
   - {from: spin.spin, to: predictor.spin, name: spin_to_predictor}
   - {from: predictor.trajectory, to: stroke.trajectory, name: prediction_to_stroke}

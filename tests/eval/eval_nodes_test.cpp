@@ -315,5 +315,116 @@ TEST(PredictionEvaluator, EstimatorNumberedFlightsAreMatchedToTheTruthByTime) {
   EXPECT_LT(net.at("bounce_pos_mean_mm").get<double>(), 60.0) << net.dump();
 }
 
+// test/SpinLeadScript: one flight's truth, predictions and spin estimates at fixed times, for
+// eval/TruthSpinAfterLead. Truth every 5 ms from 0 (spin (0, -100, 0) until 0.5 s, then
+// (0, -60, 0): a bounce), a prediction every 50 ms hitting at 1.0 s (from 0.8 s on: at 1.5 s,
+// as if the true spin had moved it; from 1.3 s on: the next ball, flying away), estimates
+// (0, 20, 0) every 50 ms from 25 ms, of flight 1 and from 1.3 s of flight 2.
+class SpinLeadScript final : public Node {
+ public:
+  static constexpr Output<msg::BallState> kTruth{"truth", "scripted truth"};
+  static constexpr Output<msg::PredictedTrajectory> kTrajectory{"trajectory", "scripted predictions"};
+  static constexpr Output<msg::SpinEstimate> kSpin{"spin", "scripted estimates"};
+  static NodeSpec spec() {
+    return NodeSpec("test/SpinLeadScript", "scripted truth, predictions and spin estimates")
+        .output(kTruth)
+        .output(kTrajectory)
+        .output(kSpin);
+  }
+  void configure(NodeContext&) override {}
+  void start(NodeContext& ctx) override { ctx.call_at(Time{}, [this, &ctx] { tick(ctx); }); }
+
+ private:
+  void tick(NodeContext& ctx) {
+    const Time now = ctx.now();
+    const std::int64_t ms = now.ns / 1000000;
+    msg::BallState truth;
+    truth.valid = true;
+    truth.spin = Eigen::Vector3d(0, ms < 500 ? -100 : -60, 0);
+    ctx.publish(kTruth, now, truth);
+    if (ms % 50 == 0) {
+      msg::PredictedTrajectory p;
+      p.status = ms < 1300 ? msg::PredictedTrajectory::Status::kOk : msg::PredictedTrajectory::Status::kMovingAway;
+      p.flight = ms < 1300 ? 1 : 2;
+      p.hitting_time = Time::from_seconds(ms < 800 ? 1.0 : 1.5);
+      ctx.publish(kTrajectory, now, p);
+    }
+    if (ms % 50 == 25) {
+      msg::SpinEstimate s;
+      s.valid = true;
+      s.spin = Eigen::Vector3d(0, 20, 0);
+      s.confidence = 0.1;
+      s.fitted_k_m = 0.0026;
+      s.flight = ms < 1300 ? 1 : 2;
+      ctx.publish(kSpin, now, s);
+    }
+    if (ms < 1500)
+      ctx.call_at(now + Duration::milliseconds(5), [this, &ctx] { tick(ctx); });
+    else
+      ctx.finish();
+  }
+};
+
+std::vector<std::pair<Time, msg::SpinEstimate>> lead_spin_outputs(double lead, RunResult* result) {
+  static const bool added = [] {
+    registry().add<SpinLeadScript>();
+    return true;
+  }();
+  (void)added;
+  const std::string y = fmt::format(
+      "settings: {{clock: virtual}}\nnodes:\n  script: {{type: test/SpinLeadScript}}\n"
+      "  lead: {{type: eval/TruthSpinAfterLead, params: {{lead: {}}}}}\n  sink: {{type: core/NullSink}}\n"
+      "edges:\n  - {{from: script.spin, to: lead.estimate}}\n  - {{from: script.truth, to: lead.truth}}\n"
+      "  - {{from: script.trajectory, to: lead.trajectory}}\n  - {{from: lead.spin, to: sink.in}}\n",
+      lead);
+  Captured cap;
+  *result = run_yaml(y, &cap);
+  return cap.of<msg::SpinEstimate>("lead.spin");
+}
+
+TEST(TruthSpinAfterLead, TheTrueSpinFromTheLeadOnForTheRestOfTheFlight) {
+  RunResult r;
+  const auto out = lead_spin_outputs(0.3, &r);
+  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_EQ(out.size(), 30u);  // one per estimate: 25 ms, 75 ms, ... 1475 ms
+  for (const auto& [t, s] : out) {
+    const double ts = t.to_seconds();
+    SCOPED_TRACE(ts);
+    ASSERT_TRUE(s.valid);
+    if (ts < 0.7 || ts > 1.3) {
+      // Before the predicted hit is 0.3 s away, and the next flight (no prediction reaches the
+      // plane): the estimate as it came.
+      EXPECT_EQ(s.spin, Eigen::Vector3d(0, 20, 0));
+      EXPECT_DOUBLE_EQ(s.confidence, 0.1);
+      EXPECT_TRUE(s.fitted_k_m.has_value());
+    } else {
+      // From 0.725 s (0.275 s before the hit) on: the truth at the estimate's stamp, also after
+      // the prediction moved the hit 0.7 s away (latched for the flight).
+      EXPECT_EQ(s.spin, Eigen::Vector3d(0, -60, 0));
+      EXPECT_DOUBLE_EQ(s.confidence, 1.0);
+      EXPECT_FALSE(s.fitted_k_m.has_value());  // a measured spin: no consumer rescales it
+      EXPECT_EQ(s.flight, 1);
+    }
+  }
+  EXPECT_EQ(r.summary.at("lead").at("switched_flights").get<std::int64_t>(), 1);
+  EXPECT_EQ(r.summary.at("lead").at("true_spins_published").get<std::int64_t>(), 12);
+  EXPECT_NEAR(r.summary.at("lead").at("lead_at_switch_mean_s").get<double>(), 0.275, 1e-9);
+
+  // A lead longer than the flight: the truth from the first estimate with a prediction ahead
+  // (the first prediction at 0 s), the spin of before the bounce until 0.5 s.
+  const auto all = lead_spin_outputs(10.0, &r);
+  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_EQ(all.size(), 30u);
+  EXPECT_EQ(all[0].second.spin, Eigen::Vector3d(0, -100, 0));
+  EXPECT_EQ(all[9].second.spin, Eigen::Vector3d(0, -100, 0));  // 0.475 s
+  EXPECT_EQ(all[10].second.spin, Eigen::Vector3d(0, -60, 0));  // 0.525 s
+
+  // Lead 0: never switches.
+  const auto none = lead_spin_outputs(0.0, &r);
+  ASSERT_TRUE(r.ok) << r.error;
+  for (const auto& [t, s] : none) EXPECT_EQ(s.spin, Eigen::Vector3d(0, 20, 0));
+  EXPECT_EQ(r.summary.at("lead").at("switched_flights").get<std::int64_t>(), 0);
+}
+
 }  // namespace
 }  // namespace topspin::est_test
