@@ -26,15 +26,19 @@ std::vector<Observation> pre_bounce(const domain::BallFlightModel& m, const Eige
   return observe(truth, noise, seed, [](const TruthSample& s) { return !s.post_bounce; });
 }
 
+// Synthetic flights shared by the tests below: launch velocity and true spin.
+struct SpinCase {
+  const char* name;
+  Eigen::Vector3d v, w;
+};
+const SpinCase kSpinCases[] = {{"topspin", {-5.5, 0.2, 2.25}, {0, -150, 0}},
+                                 {"backspin", {-4.5, -0.2, 2.0}, {0, 120, 0}},
+                                 {"sidespin", {-5.0, -0.1, 2.25}, {0, -30, -150}},
+                                 {"no_spin", {-5.0, 0.2, 2.0}, {0, 0, 0}}};
+
 TEST(MagnusSpinFit, RecoversSpinOfSyntheticFlights) {
   const domain::BallFlightModel m;
-  struct Case {
-    const char* name;
-    Eigen::Vector3d v, w;
-  } cases[] = {{"topspin", {-5.5, 0.2, 2.25}, {0, -150, 0}},
-               {"backspin", {-4.5, -0.2, 2.0}, {0, 120, 0}},
-               {"sidespin", {-5.0, -0.1, 2.25}, {0, -30, -150}},
-               {"no_spin", {-5.0, 0.2, 2.0}, {0, 0, 0}}};
+  const auto& cases = kSpinCases;
   for (const auto& c : cases) {
     Eigen::Vector3d mean_err = Eigen::Vector3d::Zero();
     double mean_conf = 0;
@@ -263,13 +267,7 @@ namespace {
 // along the flight (x) and a flight without spin are pulled toward zero.
 TEST(MagnusSpinFit, EvidencePriorKeepsClearSpinAndShrinksWhatTheFlightDoesNotShow) {
   const domain::BallFlightModel m;
-  struct Case {
-    const char* name;
-    Eigen::Vector3d v, w;
-  } cases[] = {{"topspin", {-5.5, 0.2, 2.25}, {0, -150, 0}},
-               {"backspin", {-4.5, -0.2, 2.0}, {0, 120, 0}},
-               {"sidespin", {-5.0, -0.1, 2.25}, {0, -30, -150}},
-               {"no_spin", {-5.0, 0.2, 2.0}, {0, 0, 0}}};
+  const auto& cases = kSpinCases;
   SpinFitOptions ev;
   ev.prior_weight = estimation::SpinPriorWeight::kEvidence;
   for (const auto& cs : cases) {
@@ -328,13 +326,7 @@ TEST(MagnusSpinFit, EvidencePriorKeepsClearSpinAndShrinksWhatTheFlightDoesNotSho
 // every row weight predicts alike and the most shrinking one within a standard error is taken.
 TEST(MagnusSpinFit, CrossValidationKeepsClearSpinAndShrinksNoise) {
   const domain::BallFlightModel m;
-  struct Case {
-    const char* name;
-    Eigen::Vector3d v, w;
-  } cases[] = {{"topspin", {-5.5, 0.2, 2.25}, {0, -150, 0}},
-               {"backspin", {-4.5, -0.2, 2.0}, {0, 120, 0}},
-               {"sidespin", {-5.0, -0.1, 2.25}, {0, -30, -150}},
-               {"no_spin", {-5.0, 0.2, 2.0}, {0, 0, 0}}};
+  const auto& cases = kSpinCases;
   SpinFitOptions cv;
   cv.prior_weight = estimation::SpinPriorWeight::kCrossValidation;
   for (const auto& cs : cases) {
