@@ -291,9 +291,9 @@ TEST(CommittedModel, HoldsItsAccuracyOnFreshRenderedCrops) {
               b.chance_deg, b.facing_deg);
   EXPECT_GT(m.accuracy, 0.95);
   EXPECT_GT(m.scored, 100);
-  EXPECT_LT(m.mean_vector_angle_deg, 7.5);
+  EXPECT_LT(m.mean_vector_angle_deg, 5.5);
   EXPECT_LT(m.mean_vector_angle_deg, 0.15 * b.facing_deg);
-  EXPECT_LT(m.mean_geodesic_deg, 35.0);
+  EXPECT_LT(m.mean_geodesic_deg, 20.0);
 }
 
 // Labelled synthetic crops: a dot where the logo is (no rendering, for tests of the mechanics).
