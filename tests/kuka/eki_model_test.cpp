@@ -204,3 +204,64 @@ TEST(EkiStrokeOptimizer, RefusesBadOptions) {
 }
 
 }  // namespace
+
+TEST(EkiStrokeOptimizer, TheErrorAcrossTheBallsPathLeavesOutARacketEarlyOrLateAlongIt) {
+  // A racket standing at p0 and a hitting point 5 cm from it: along the ball's path relative to the
+  // racket the ball still meets the face (a few milliseconds off), across it the ball misses.
+  const EkiStrokeOptimizer opt(robot(), EkiStrokeOptimizerOptions{});
+  EkiMotionModel m(model_options());
+  const JointVector q0 = joints_at({0.2, 0.0, 0.3});
+  m.reset(q0, 0.0);
+  const Eigen::Vector3d p0 = robot().tool_in_table(q0).translation();
+  StrokeRequest r;
+  r.time_s = 0.0;
+  r.hit_time_s = 0.1;
+  r.racket_velocity = Eigen::Vector3d(1.2, 0, 0);
+  r.ball_velocity = Eigen::Vector3d(-4.8, 0, 0);  // relative path along -x
+  EkiJointTarget stay;
+  stay.q = q0;
+  r.racket_pose.translation() = p0 + Eigen::Vector3d(0.05, 0, 0);
+  EkiStrokePrediction p = opt.predict(m, r, {stay});
+  EXPECT_NEAR(p.position_error_m, 0.05, 1e-6);
+  EXPECT_LT(p.across_path_error_m, 1e-6);
+  r.racket_pose.translation() = p0 + Eigen::Vector3d(0, 0.03, 0.04);
+  p = opt.predict(m, r, {stay});
+  EXPECT_NEAR(p.across_path_error_m, 0.05, 1e-6);
+  // Without the ball's velocity every error counts as across.
+  r.ball_velocity.setZero();
+  r.racket_pose.translation() = p0 + Eigen::Vector3d(0.05, 0, 0);
+  EXPECT_NEAR(opt.predict(m, r, {stay}).across_path_error_m, 0.05, 1e-6);
+}
+
+TEST(EkiStrokeOptimizer, LaterAlongTheBallsPathTheStrikeThatCameTooLateMeetsTheBall) {
+  StrokeRequest r;
+  r.time_s = 0.0;
+  r.hit_time_s = 0.3;
+  r.racket_pose.translation() = Eigen::Vector3d(0.30, -0.25, 0.20);
+  r.racket_velocity = Eigen::Vector3d(1.6, 0.0, 0.0);
+  r.ball_velocity = Eigen::Vector3d(-4.5, 0.3, 1.0);
+  const Eigen::Vector3d g(0, 0, -9.81);
+  const StrokeRequest later = later_along_ball_path(r, 0.04, g);
+  EXPECT_DOUBLE_EQ(later.hit_time_s, 0.34);
+  EXPECT_LT((later.racket_pose.translation() - (r.racket_pose.translation() + 0.04 * r.ball_velocity + 0.5 * 0.04 * 0.04 * g)).norm(), 1e-12);
+  EXPECT_LT((later.ball_velocity - (r.ball_velocity + 0.04 * g)).norm(), 1e-12);
+  EXPECT_TRUE(later.racket_pose.linear().isApprox(r.racket_pose.linear()));
+  EXPECT_EQ(later.racket_velocity, r.racket_velocity);
+  // From the ready pose with 0.3 s left the strike cannot pass the far point in time; 40 ms later
+  // along the ball's path (nearer the robot) the model's racket meets the ball.
+  const EkiStrokeOptimizer opt(robot(), EkiStrokeOptimizerOptions{});
+  EkiMotionModel m(model_options());
+  const JointVector ready = joints_at({0.05, 0, 0.25});
+  m.reset(ready, 0.0);
+  auto best = [&](const StrokeRequest& q) {
+    const std::optional<EkiStrike> st = opt.strike(q, ready, 0.03);
+    EXPECT_TRUE(st.has_value());
+    if (!st) return EkiStrokePrediction{};
+    const EkiStrokePlan plan = opt.plan(m, q, {st->through});
+    return opt.score(plan.predicted) < opt.score(plan.initial) ? plan.predicted : plan.initial;
+  };
+  const EkiStrokePrediction now = best(r), then = best(later);
+  std::printf("across the ball's path: at the point %.3f m, 40 ms later %.3f m\n", now.across_path_error_m, then.across_path_error_m);
+  EXPECT_GT(now.across_path_error_m, 0.07);
+  EXPECT_LT(then.across_path_error_m, 0.5 * now.across_path_error_m);
+}

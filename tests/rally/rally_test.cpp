@@ -199,6 +199,9 @@ TEST(SimRally, OneLineSwitchesRunSafely) {
     print("eki", r.summary);
     EXPECT_GE(r.summary["world"]["hits"].get<int>(), 3);
     EXPECT_EQ(r.summary["controller"]["interface"], "eki");
+    // A strike the model says would miss the point is sent for a point later along the ball's path.
+    EXPECT_GE(r.summary["robot"]["later_strikes"].get<int>(), 1) << r.summary["robot"].dump();
+    EXPECT_LE(r.summary["robot"]["later_strikes"].get<int>(), r.summary["robot"]["strokes"].get<int>());
     expect_safe(r.summary);
   }
   {

@@ -45,6 +45,7 @@
 #include <optional>
 #include <string>
 
+#include <topspin/domain/ball_flight_model.h>
 #include <topspin/domain_params/table_params.h>
 #include <topspin/plugin.h>
 
@@ -180,6 +181,11 @@ class KukaEkiNode final : public Node {
                    .doc("stroke = model: the optimum is sent when the predicted racket passes this close to the target."))
         .param(ParamSpec::real("model_accept_velocity", EkiStrokeOptimizerOptions{}.accept_velocity_mps).unit("m/s").range(0.01, 10)
                    .doc("stroke = model: ... and this close to the wanted velocity."))
+        .param(ParamSpec::reals("strike_time_shifts", {0.02, 0.04}).unit("s").range(0.001, 0.2)
+                   .doc("stroke = model: where the strike would miss the predicted point, also try the stroke these "
+                        "times later along the ball's path (in order) and send the one the model predicts best."))
+        .param(ParamSpec::real("strike_shift_miss", 0.07).unit("m").range(0, 1)
+                   .doc("strike_time_shifts: tried where the model predicts the racket this far or further across the ball's path."))
         .param(ParamSpec::real("model_resync_deg", 0.5).unit("deg").range(0.001, 90)
                    .doc("The controller model is reset to the measured axes when it deviates more than this."))
         .param(ParamSpec::real("block_speed", 0.05).unit("m/s").range(0, 1).doc("Slower targets are blocks: the pose itself, exact."))
@@ -255,6 +261,8 @@ class KukaEkiNode final : public Node {
     EkiStrokeOptimizerOptions so;
     so.accept_position_m = p.real("model_accept_position");
     so.accept_velocity_mps = p.real("model_accept_velocity");
+    strike_time_shifts_ = p.reals("strike_time_shifts");
+    strike_shift_miss_ = p.real("strike_shift_miss");
     so.position_margin_rad = std::max(so.position_margin_rad, o.position_margin_rad);
     optimizer_ = std::make_unique<EkiStrokeOptimizer>(*model_, so, o.collides);
 
@@ -301,6 +309,7 @@ class KukaEkiNode final : public Node {
     ctx.report("model_strokes", model_strokes_);
     ctx.report("model_strokes_accepted", model_strokes_accepted_);
     ctx.report("strike_unreachable", strike_unreachable_);
+    ctx.report("later_strikes", later_strikes_);
     ctx.report("heuristic_strokes", heuristic_strokes_);
     ctx.report("model_error_max_deg", model_error_max_ * 180.0 / M_PI);
     ctx.report("model_error_rms_deg", model_checks_ ? std::sqrt(model_error_sq_ / static_cast<double>(model_checks_)) * 180.0 / M_PI : 0.0);
@@ -461,6 +470,7 @@ class KukaEkiNode final : public Node {
     req.racket_pose.linear() = tool_rotation_from_message(t.orientation);
     req.racket_pose.translation() = t.position;
     req.racket_velocity = t.velocity;
+    req.ball_velocity = t.ball_velocity;
     if (use_model_ && t.velocity.norm() >= block_speed_) {
       std::string problem;
       const kuka::StrokeRefusal bad = strategy_->refusal_for(req, &problem);
@@ -573,17 +583,47 @@ class KukaEkiNode final : public Node {
       // The strike's target and velocity optimised on the model from where the controller is now
       // (a two-target stroke, a pose before the hitting point approximated into the strike's
       // target, was measured no better, also only where the strike alone would miss: docs/robot.md).
-      const EkiStrokePlan plan = optimizer_->plan(*replica_, req, {through});
-      const bool better = optimizer_->score(plan.predicted) < optimizer_->score(plan.initial);
-      const EkiStrokePrediction& used = better ? plan.predicted : plan.initial;
+      EkiStrokePlan plan = optimizer_->plan(*replica_, req, {through});
+      bool better = optimizer_->score(plan.predicted) < optimizer_->score(plan.initial);
+      std::vector<EkiJointTarget> strike = better ? plan.targets : std::vector<EkiJointTarget>{through};
+      EkiStrokePrediction used = better ? plan.predicted : plan.initial;
+      std::vector<EkiJointTarget> alone = {through};
+      bool shifted = false;
+      // Where the strike would miss the point: the same stroke a little later along the ball's
+      // path, where the robot has more time, if the model says the racket meets the ball better there.
+      for (const double dt : req.ball_velocity.squaredNorm() > 0 ? strike_time_shifts_ : std::vector<double>{}) {
+        if (!(used.across_path_error_m > strike_shift_miss_)) break;
+        const StrokeRequest later = later_along_ball_path(req, dt, Eigen::Vector3d(0, 0, -domain::BallPhysicsOptions{}.gravity));
+        std::string problem;
+        if (strategy_->refusal_for(later, &problem) != kuka::StrokeRefusal::kNone) continue;
+        const std::optional<EkiStrike> st2 = optimizer_->strike(later, near, strike_margin_);
+        if (!st2) continue;
+        EkiJointTarget through2 = st2->through;
+        through2.velocity_percent = std::min(through2.velocity_percent, velocity_percent_);
+        through2.acceleration_percent = acceleration_percent_;
+        const EkiStrokePlan p2 = optimizer_->plan(*replica_, later, {through2});
+        const bool b2 = optimizer_->score(p2.predicted) < optimizer_->score(p2.initial);
+        const EkiStrokePrediction& u2 = b2 ? p2.predicted : p2.initial;
+        if (u2.across_path_error_m < used.across_path_error_m && optimizer_->score(u2) < optimizer_->score(used)) {
+          used = u2;
+          better = b2;
+          strike = b2 ? p2.targets : std::vector<EkiJointTarget>{through2};
+          alone = {through2};
+          plan = p2;
+          req = later;
+          shifted = true;
+        }
+      }
+      if (shifted) ++later_strikes_;
       e.command = InterfaceEvent::EkiCommand::kStroke;
       e.stroke_source = InterfaceEvent::StrokeSource::kModel;
+      e.hitting_time = req.hit_time_s;
       if (std::isfinite(used.position_error_m)) e.predicted_position_error = used.position_error_m;
       if (std::isfinite(used.velocity_error_mps)) e.predicted_velocity_error = used.velocity_error_mps;
       // A command the client refuses (a target too close to an obstacle) is not tried again every
       // cycle: the strike alone is sent instead, or nothing.
-      bool sent = send(ctx, better ? plan.targets : std::vector<EkiJointTarget>{through}, "strike", e);
-      if (!sent && better) sent = send(ctx, {through}, "strike (the optimum was refused)", e);
+      bool sent = send(ctx, strike, "strike", e);
+      if (!sent && better) sent = send(ctx, alone, "strike (the optimum was refused)", e);
       strike_phase_ = StrokePhase::kStrokeSent;
       sent_request_ = req;
       return_at_ = req.hit_time_s + return_delay_;
@@ -722,6 +762,9 @@ class KukaEkiNode final : public Node {
   Eigen::Vector3d last_prep_ = Eigen::Vector3d::Zero();
   int strike_corrections_ = 0;
   double strike_margin_ = 0.03, min_strike_lead_ = 0.05;
+  std::vector<double> strike_time_shifts_;
+  double strike_shift_miss_ = 0.07;
+  std::int64_t later_strikes_ = 0;
   std::int64_t model_strokes_accepted_ = 0, strike_unreachable_ = 0, unreachable_flight_ = -2;
   std::unique_ptr<EkiClient> client_;
   EkiClientOptions options_;

@@ -193,7 +193,27 @@ bool predict_at(const EkiMotionModel& model, double now_s, double time_s, const 
   return false;
 }
 
+// The part of a position error across the ball's path relative to the racket (the direction of
+// ball velocity minus the wanted racket velocity); all of it when the request carries no ball
+// velocity.
+Eigen::Vector3d across_ball_path(const Eigen::Vector3d& error, const StrokeRequest& r) {
+  if (r.ball_velocity.squaredNorm() == 0) return error;
+  const Eigen::Vector3d w = r.ball_velocity - r.racket_velocity;
+  const double n = w.norm();
+  if (!(n > 1e-6)) return error;
+  const Eigen::Vector3d u = w / n;
+  return error - error.dot(u) * u;
+}
+
 }  // namespace
+
+StrokeRequest later_along_ball_path(const StrokeRequest& r, double dt, const Eigen::Vector3d& gravity) {
+  StrokeRequest out = r;
+  out.hit_time_s = r.hit_time_s + dt;
+  out.racket_pose.translation() = r.racket_pose.translation() + r.ball_velocity * dt + 0.5 * gravity * dt * dt;
+  out.ball_velocity = r.ball_velocity + gravity * dt;
+  return out;
+}
 
 std::vector<PtpProgramTarget> to_program_targets(const std::vector<EkiJointTarget>& t) {
   std::vector<PtpProgramTarget> out;
@@ -228,12 +248,15 @@ EkiStrokePrediction EkiStrokeOptimizer::predict(const EkiMotionModel& model, con
   EkiStrokePrediction p;
   RacketAtHit at;
   if (!predict_at(model, r.time_s, r.hit_time_s, targets, at)) {
-    p.position_error_m = p.velocity_error_mps = p.normal_error_rad = std::numeric_limits<double>::infinity();
+    p.position_error_m = p.across_path_error_m = p.velocity_error_mps = p.normal_error_rad =
+        std::numeric_limits<double>::infinity();
     return p;
   }
   const Eigen::Isometry3d pose = robot_.tool_in_table(at.q);
   const Eigen::Vector3d v = (robot_.tool_jacobian_in_table(at.q) * at.qd).head<3>();
-  p.position_error_m = (pose.translation() - r.racket_pose.translation()).norm();
+  const Eigen::Vector3d error = pose.translation() - r.racket_pose.translation();
+  p.position_error_m = error.norm();
+  p.across_path_error_m = across_ball_path(error, r).norm();
   p.velocity_error_mps = (v - r.racket_velocity).norm();
   const Eigen::Vector3d n = pose.linear().col(0), nt = r.racket_pose.linear().col(0);  // tool x = face normal
   p.normal_error_rad = std::acos(std::clamp(n.dot(nt), -1.0, 1.0));

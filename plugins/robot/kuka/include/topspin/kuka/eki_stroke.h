@@ -72,7 +72,17 @@ struct StrokeRequest {
   double hit_time_s = 0;  // predicted hitting time
   Eigen::Isometry3d racket_pose = Eigen::Isometry3d::Identity();  // tool in the table frame at the hit
   Eigen::Vector3d racket_velocity = Eigen::Vector3d::Zero();      // m/s, table frame
+  // m/s, table frame: the ball's predicted velocity at the hit (zero when unknown, e.g. a motion
+  // experiment). With it a prediction tells a racket early or late along the ball's path (it
+  // still meets the ball, a little earlier or later) from one beside the path (it misses).
+  Eigen::Vector3d ball_velocity = Eigen::Vector3d::Zero();
 };
+
+// The same stroke dt later along the ball's path: the hitting point and time move with the ball
+// (ballistic: over a few hundredths of a second drag and the Magnus force move the ball far less
+// than the racket's size), the racket's pose and velocity stay. `request` must carry the ball's
+// velocity.
+StrokeRequest later_along_ball_path(const StrokeRequest& request, double dt_s, const Eigen::Vector3d& gravity);
 
 enum class StrokePhase { kIdle, kApproaching, kStrokeSent };
 
@@ -156,6 +166,10 @@ struct EkiStrokeOptimizerOptions {
 
 struct EkiStrokePrediction {
   double position_error_m = 0;    // racket centre to the target at the hitting time
+  // The component of that error across the ball's path relative to the racket (the direction of
+  // the ball's velocity minus the wanted racket velocity): how far from the face's centre the ball
+  // meets it, whether a little early or late. The whole error without the ball's velocity.
+  double across_path_error_m = 0;
   double velocity_error_mps = 0;  // racket velocity to the wanted one
   double normal_error_rad = 0;    // face normal to the wanted one
   bool collides = false;          // a predicted cycle up to the hit, or a target, comes closer than the margin to an obstacle
