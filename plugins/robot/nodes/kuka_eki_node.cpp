@@ -474,6 +474,12 @@ class KukaEkiNode final : public Node {
     if (use_model_ && t.velocity.norm() >= block_speed_) {
       std::string problem;
       const kuka::StrokeRefusal bad = strategy_->refusal_for(req, &problem);
+      if (bad == kuka::StrokeRefusal::kHitTimePassed && strike_phase_ == StrokePhase::kStrokeSent && t.flight == stroke_flight_) {
+        // The policy goes on predicting the flight after its hit: nothing to refuse, the flight
+        // is played (as after the return to the ready pose).
+        ++stale_;
+        return;
+      }
       if (bad != kuka::StrokeRefusal::kNone) {
         ++refused_;
         if (refusal_events_++ < 200) refusal(ctx, t.flight, InterfaceEvent::EkiRefusal::kInvalidTarget, clip("refused: " + problem), bad);
