@@ -41,7 +41,8 @@ def snapshot(root):
 
 
 # Overlays applied with --set @graphs/FILE onto another graph, and the graph they are run on.
-OVERLAYS = {"spin_camera.yaml": "drill_v_play.yaml", "truth_spin_after_lead.yaml": "drill_v_play.yaml"}
+OVERLAYS = {"spin_camera.yaml": "drill_v_play.yaml", "truth_spin_after_lead.yaml": "drill_v_play.yaml",
+            "eki.yaml": "sim_rally.yaml"}
 
 
 def top_level_keys(path):
