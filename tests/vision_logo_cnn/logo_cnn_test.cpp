@@ -291,7 +291,7 @@ TEST(CommittedModel, HoldsItsAccuracyOnFreshRenderedCrops) {
               b.chance_deg, b.facing_deg);
   EXPECT_GT(m.accuracy, 0.95);
   EXPECT_GT(m.scored, 100);
-  EXPECT_LT(m.mean_vector_angle_deg, 5.5);
+  EXPECT_LT(m.mean_vector_angle_deg, 5.0);
   EXPECT_LT(m.mean_vector_angle_deg, 0.15 * b.facing_deg);
   EXPECT_LT(m.mean_geodesic_deg, 20.0);
 }
