@@ -543,6 +543,31 @@ class KukaEkiNode final : public Node {
     }
   }
 
+  // The strike's target as sent: the strike's PTP velocity within the node's, its acceleration.
+  EkiJointTarget through_target(const EkiStrike& st) const {
+    EkiJointTarget t = st.through;
+    t.velocity_percent = std::min(t.velocity_percent, velocity_percent_);
+    t.acceleration_percent = acceleration_percent_;
+    return t;
+  }
+
+  // The strike `through` for `req` optimised on the model from where the controller is now; the
+  // optimum where the model scores it better than the strike alone.
+  struct StrikeChoice {
+    EkiStrokePlan plan;
+    EkiJointTarget alone;
+    bool optimised = false;
+    EkiStrokePrediction used;  // what the model predicts for what is sent
+  };
+  StrikeChoice optimised_strike(const StrokeRequest& req, const EkiJointTarget& through) const {
+    StrikeChoice c;
+    c.plan = optimizer_->plan(*replica_, req, {through});
+    c.alone = through;
+    c.optimised = optimizer_->score(c.plan.predicted) < optimizer_->score(c.plan.initial);
+    c.used = c.optimised ? c.plan.predicted : c.plan.initial;
+    return c;
+  }
+
   // stroke = model: the preparation pose as first guess and corrections, then the strike when the
   // controller model says that sending it any later would pass the hitting point after the
   // hitting time; its target and velocity optimised on the model.
@@ -567,9 +592,7 @@ class KukaEkiNode final : public Node {
     EkiJointTarget prep = st->preparation;
     prep.velocity_percent = velocity_percent_;
     prep.acceleration_percent = acceleration_percent_;
-    EkiJointTarget through = st->through;
-    through.velocity_percent = std::min(through.velocity_percent, velocity_percent_);
-    through.acceleration_percent = acceleration_percent_;
+    const EkiJointTarget through = through_target(*st);
     InterfaceEvent e;
     e.flight = flight;
     e.hitting_time = req.hit_time_s;
@@ -589,38 +612,26 @@ class KukaEkiNode final : public Node {
       // The strike's target and velocity optimised on the model from where the controller is now
       // (a two-target stroke, a pose before the hitting point approximated into the strike's
       // target, was measured no better, also only where the strike alone would miss: docs/robot.md).
-      EkiStrokePlan plan = optimizer_->plan(*replica_, req, {through});
-      bool better = optimizer_->score(plan.predicted) < optimizer_->score(plan.initial);
-      std::vector<EkiJointTarget> strike = better ? plan.targets : std::vector<EkiJointTarget>{through};
-      EkiStrokePrediction used = better ? plan.predicted : plan.initial;
-      std::vector<EkiJointTarget> alone = {through};
-      bool shifted = false;
+      StrikeChoice choice = optimised_strike(req, through);
       // Where the strike would miss the point: the same stroke a little later along the ball's
       // path, where the robot has more time, if the model says the racket meets the ball better there.
+      bool shifted = false;
       for (const double dt : req.ball_velocity.squaredNorm() > 0 ? strike_time_shifts_ : std::vector<double>{}) {
-        if (!(used.across_path_error_m > strike_shift_miss_)) break;
+        if (!(choice.used.across_path_error_m > strike_shift_miss_)) break;
         const StrokeRequest later = later_along_ball_path(req, dt, Eigen::Vector3d(0, 0, -domain::BallPhysicsOptions{}.gravity));
         std::string problem;
         if (strategy_->refusal_for(later, &problem) != kuka::StrokeRefusal::kNone) continue;
         const std::optional<EkiStrike> st2 = optimizer_->strike(later, near, strike_margin_);
         if (!st2) continue;
-        EkiJointTarget through2 = st2->through;
-        through2.velocity_percent = std::min(through2.velocity_percent, velocity_percent_);
-        through2.acceleration_percent = acceleration_percent_;
-        const EkiStrokePlan p2 = optimizer_->plan(*replica_, later, {through2});
-        const bool b2 = optimizer_->score(p2.predicted) < optimizer_->score(p2.initial);
-        const EkiStrokePrediction& u2 = b2 ? p2.predicted : p2.initial;
-        if (u2.across_path_error_m < used.across_path_error_m && optimizer_->score(u2) < optimizer_->score(used)) {
-          used = u2;
-          better = b2;
-          strike = b2 ? p2.targets : std::vector<EkiJointTarget>{through2};
-          alone = {through2};
-          plan = p2;
+        StrikeChoice c2 = optimised_strike(later, through_target(*st2));
+        if (c2.used.across_path_error_m < choice.used.across_path_error_m && optimizer_->score(c2.used) < optimizer_->score(choice.used)) {
+          choice = std::move(c2);
           req = later;
           shifted = true;
         }
       }
       if (shifted) ++later_strikes_;
+      const EkiStrokePrediction& used = choice.used;
       e.command = InterfaceEvent::EkiCommand::kStroke;
       e.stroke_source = InterfaceEvent::StrokeSource::kModel;
       e.hitting_time = req.hit_time_s;
@@ -628,8 +639,8 @@ class KukaEkiNode final : public Node {
       if (std::isfinite(used.velocity_error_mps)) e.predicted_velocity_error = used.velocity_error_mps;
       // A command the client refuses (a target too close to an obstacle) is not tried again every
       // cycle: the strike alone is sent instead, or nothing.
-      bool sent = send(ctx, strike, "strike", e);
-      if (!sent && better) sent = send(ctx, alone, "strike (the optimum was refused)", e);
+      bool sent = send(ctx, choice.optimised ? choice.plan.targets : std::vector<EkiJointTarget>{choice.alone}, "strike", e);
+      if (!sent && choice.optimised) sent = send(ctx, {choice.alone}, "strike (the optimum was refused)", e);
       strike_phase_ = StrokePhase::kStrokeSent;
       sent_request_ = req;
       return_at_ = req.hit_time_s + return_delay_;
@@ -637,7 +648,7 @@ class KukaEkiNode final : public Node {
       if (sent) {
         ++strokes_;
         ++model_strokes_;
-        if (plan.accepted && better) ++model_strokes_accepted_;
+        if (choice.plan.accepted && choice.optimised) ++model_strokes_accepted_;
       }
       return;
     }
